@@ -1,0 +1,306 @@
+"""The symbolic discrete-time closed loop as CasADi Functions (period h, T = m h).
+
+One controller step at t_k (``controller_step``), given y_m = y(t_k - T) and the reference
+r_k = (y_d, y_d', ..., y_d^(n)) at t_k::
+
+    y~     = valid * (y_m - c^T xi_hat)                               innovation
+    x_p    = predictor(xi_hat, ubuf, y~)                              estimate of x(t_k + T)
+    u      = sat_umax([-f_hat(x_p) + y_d^(n) - sum lam_i e_{c,i+1} - k s] / clip(g_hat(x_p)))
+    v      = u_{k-2m}  (= u when m = 0)                               input of xi
+    xi_hat <- RK4_h(A_s xi + b[g_c v + W^T psi(xi, v)]) + h L y~       discrete observer
+    zeta   <- zeta + h (A_N zeta + B_N psi^T)                         filter N(s)^-1, Euler
+    W      <- Proj(W + h gamma [psi_f y~ - sigma (W - W0)])           psi_f = C_N zeta
+    ubuf   <- [u, ubuf[:-1]]
+
+Predictors (``predictor.kind``):
+
+- ``rollout``: Z(0) = xi_hat, integrate the NN model over 2T with the stored inputs in
+  ``substeps`` steps (each ``rk4_substeps`` RK4 steps over its r = 2m/substeps samples, with the mean input of
+  its samples), x_p = Z(2T).
+- ``rollout_innovation``: the same with L y~ added to the model over the whole horizon.
+- ``smith``: x_p = z_k + xi_hat - z_{k-2m}, z the delay-free NN model driven by u.
+- ``none``: x_p = xi_hat (no delay compensation).
+- ``true_model``: oracle baseline; observer, rollout and control law use the plant's own f, g
+  and no weights are learned.
+
+The innovation enters after the model propagation (h L y~, not inside RK4), so that with a
+perfect model and a perfect estimate the observer reproduces the plant's RK4 step exactly.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .layout import ControllerLayout, Layout, LoopLayout, aux_layout, diag_layout
+from .model import NNModel, TrueModel, regressor, rk4
+
+__all__ = [
+    "controller_layout",
+    "loop_layout",
+    "controller_step",
+    "plant_step",
+    "loop_step",
+    "loop_rollout",
+    "LoopRollout",
+    "initial_controller_state",
+    "initial_loop_state",
+]
+
+_CACHE: dict[tuple, ca.Function] = {}
+
+
+def _cached(kind: str, design, build, *extra):
+    key = (kind, design.hash, *extra)
+    if key not in _CACHE:
+        _CACHE[key] = build()
+    return _CACHE[key]
+
+
+def controller_layout(design) -> Layout:
+    return ControllerLayout(design.n, design.regressor_size, design.timing.m, design.predictor.kind == "smith")
+
+
+def loop_layout(design) -> Layout:
+    return LoopLayout(design.n, controller_layout(design), design.timing.m)
+
+
+def _sat(x, lo, hi):
+    return ca.fmin(ca.fmax(x, lo), hi)
+
+
+def _control_law(design, model, x_p, r):
+    n = design.n
+    ctl = design.controller
+    plant = design.plant
+    e_c = x_p - r[:n]
+    Lam = ca.DM(ctl.Lambda)
+    s = ca.dot(Lam, e_c)
+    sgn = plant.g_sign
+    g_raw = model.g_hat(x_p)
+    g_clip = sgn * _sat(sgn * g_raw, ctl.g_lo, plant.g_d(x_p))
+    f_hat = model.f_hat(x_p)
+    shaping = 0
+    for i in range(n - 1):
+        shaping = shaping + ctl.lam[i] * e_c[i + 1]
+    u_raw = (-f_hat + r[n] - shaping - ctl.k * s) / g_clip
+    u = _sat(u_raw, -plant.u_max, plant.u_max)
+    return u, u_raw, g_clip, f_hat, s
+
+
+def _rollout(design, rhs, z0, u_chrono, extra=None):
+    """Integrate ``rhs`` over the 2m stored samples in ``predictor.substeps`` steps."""
+    m2 = len(u_chrono)
+    if m2 == 0:
+        return z0
+    steps = design.predictor.substeps
+    r = m2 // steps
+    h = design.timing.h
+    z = z0
+    for j in range(steps):
+        u_bar = sum(u_chrono[j * r:(j + 1) * r]) / r
+        if extra is None:
+            f = lambda x, u_bar=u_bar: rhs(x, u_bar)
+        else:
+            f = lambda x, u_bar=u_bar: rhs(x, u_bar) + extra
+        z = rk4(f, z, r * h, design.timing.rk4_substeps)
+    return z
+
+
+def _build_controller_step(design) -> ca.Function:
+    n, p, m = design.n, design.regressor_size, design.timing.m
+    h = design.timing.h
+    q = design.timing.rk4_substeps
+    kind = design.predictor.kind
+    lay = controller_layout(design)
+    g = design.gains
+    ad = design.adaptation
+
+    y_m = ca.SX.sym("y_m")
+    r = ca.SX.sym("ref", n + 1)
+    valid = ca.SX.sym("valid")
+    state = ca.SX.sym("state", lay.size)
+    xi = lay.get(state, "xi_hat")
+    zeta = ca.reshape(lay.get(state, "zeta"), n - 1, p) if n > 1 else None
+    W = lay.get(state, "W")
+    ubuf = lay.get(state, "ubuf")
+
+    model = TrueModel(design) if kind == "true_model" else NNModel(design, W)
+    L = ca.DM(g.L)
+    y_tilde = ca.if_else(valid > 0.5, y_m - xi[0], 0)
+
+    u_chrono = [ubuf[i] for i in reversed(range(2 * m))]  # u_{k-2m}, ..., u_{k-1}
+    if kind in ("rollout", "true_model"):
+        x_p = _rollout(design, model.rhs, xi, u_chrono)
+    elif kind == "rollout_innovation":
+        x_p = _rollout(design, model.rhs, xi, u_chrono, extra=L * y_tilde)
+    elif kind == "smith":
+        zbuf = ca.reshape(lay.get(state, "zbuf"), n, 2 * m + 1)
+        x_p = zbuf[:, 0] + xi - zbuf[:, 2 * m]
+    else:  # none
+        x_p = xi
+
+    u, u_raw, g_clip, f_hat, s = _control_law(design, model, x_p, r)
+    v = ubuf[2 * m - 1] if m > 0 else u
+
+    xi_next = rk4(lambda x: model.rhs(x, v), xi, h, q) + h * L * y_tilde
+    psi = regressor(design, xi, v)
+    if n > 1:
+        A_N, B_N, C_N = ca.DM(g.A_N), ca.DM(g.B_N), ca.DM(g.C_N).T
+        psi_f = ca.mtimes(C_N, zeta).T
+        zeta_next = zeta + h * (ca.mtimes(A_N, zeta) + ca.mtimes(B_N, psi.T))
+    else:
+        psi_f = psi
+    if kind == "true_model":
+        W_next = W
+    else:
+        W0 = ca.DM(design.prior)
+        W_step = W + h * ad.gamma * (psi_f * y_tilde - ad.sigma * (W - W0))
+        if ad.projection == "box":
+            W_next = _sat(W_step, W0 - ad.radius, W0 + ad.radius)
+        else:
+            dist = ca.norm_2(W_step - W0)
+            W_next = W0 + (W_step - W0) * (ad.radius / ca.fmax(dist, ad.radius))
+
+    parts = [xi_next]
+    if n > 1:
+        parts.append(ca.reshape(zeta_next, (n - 1) * p, 1))
+    parts.append(W_next)
+    if m > 0:
+        parts.append(ca.vertcat(u, ubuf[: 2 * m - 1]))
+    if kind == "smith":
+        z_next = rk4(lambda x: model.rhs(x, u), zbuf[:, 0], h, q)
+        parts.append(ca.vertcat(z_next, ca.reshape(zbuf[:, : 2 * m], n * 2 * m, 1)))
+    state_next = ca.vertcat(*parts)
+    aux = ca.vertcat(x_p, y_tilde, u_raw, g_clip, f_hat, s)
+    assert state_next.shape[0] == lay.size and aux.shape[0] == aux_layout(n).size
+    return ca.Function(
+        "ncs_controller_step",
+        [y_m, r, valid, state],
+        [u, state_next, aux],
+        ["y_m", "ref", "valid", "state"],
+        ["u", "state_next", "aux"],
+    )
+
+
+def controller_step(design) -> ca.Function:
+    """``(y_m, ref, valid, state) -> (u, state_next, aux)``; ``valid = 0`` marks a dropped sample."""
+    return _cached("controller", design, lambda: _build_controller_step(design))
+
+
+def _build_plant_step(design) -> ca.Function:
+    plant = design.plant
+    x = ca.SX.sym("x", design.n)
+    u = ca.SX.sym("u")
+    d = ca.SX.sym("d")
+    x_next = rk4(lambda z: plant.dynamics(z, u, d), x, design.timing.h, design.timing.rk4_substeps)
+    return ca.Function("ncs_plant_step", [x, u, d], [x_next], ["x", "u", "d"], ["x_next"])
+
+
+def plant_step(design) -> ca.Function:
+    """``(x, u, d) -> x_next``: RK4 over one period h with u and d held (zero-order hold)."""
+    return _cached("plant", design, lambda: _build_plant_step(design))
+
+
+def _build_loop_step(design) -> ca.Function:
+    n, m = design.n, design.timing.m
+    lay = loop_layout(design)
+    clay = controller_layout(design)
+    ctrl = controller_step(design)
+    pstep = plant_step(design)
+    state = ca.SX.sym("loop_state", lay.size)
+    r = ca.SX.sym("ref", n + 1)
+    d = ca.SX.sym("d")
+    x = lay.get(state, "x")
+    c = lay.get(state, "ctrl")
+    yline = lay.get(state, "yline")
+    uline = lay.get(state, "uline")
+    y_now = x[0]
+    y_m = yline[m - 1] if m > 0 else y_now
+    u, c_next, aux = ctrl(y_m, r, 1.0, c)
+    u_applied = uline[m - 1] if m > 0 else u
+    x_next = pstep(x, u_applied, d)
+    parts = [x_next, c_next]
+    if m > 0:
+        parts += [ca.vertcat(y_now, yline[: m - 1]), ca.vertcat(u, uline[: m - 1])]
+    state_next = ca.vertcat(*parts)
+    al = aux_layout(n)
+    W = clay.get(c, "W")
+    diag = ca.vertcat(u, u_applied, y_m, x, clay.get(c, "xi_hat"), al.get(aux, "x_p"), al.get(aux, "y_tilde"),
+                      al.get(aux, "u_raw"), al.get(aux, "g_hat"), al.get(aux, "s"), ca.norm_2(W))
+    assert diag.shape[0] == diag_layout(n).size
+    return ca.Function("ncs_loop_step", [state, r, d], [state_next, diag], ["state", "ref", "d"],
+                       ["state_next", "diag"])
+
+
+def loop_step(design) -> ca.Function:
+    """``(loop_state, ref_k, d_k) -> (loop_state_next, diag_k)``: controller, both delay lines, plant."""
+    return _cached("loop", design, lambda: _build_loop_step(design))
+
+
+class LoopRollout:
+    """The loop over ``steps`` samples: ``(state0, R, D) -> (states, diags)`` as numpy arrays.
+
+    R is (n+1) x N (reference vectors), D is 1 x N (disturbance samples). Column k of ``states``
+    is the loop state after step k, column k of ``diags`` the diagnostics of step k
+    (``diag_layout``). The work is done by ``chunk``, a CasADi ``mapaccum`` of ``loop_step`` over
+    at most ``CHUNK`` samples, called repeatedly: building one mapaccum over all N samples costs
+    superlinear time in N (about 8 s for N = 20000 on the pendulum, 0.3 s for 1000).
+    """
+
+    CHUNK = 1000
+
+    def __init__(self, design, steps: int):
+        if int(steps) != steps or steps < 1:
+            raise ValueError(f"steps = {steps!r}: need an integer >= 1")
+        self.steps = int(steps)
+        self.size = min(self.CHUNK, self.steps)
+        self.chunk = _cached("mapaccum", design, lambda: loop_step(design).mapaccum("ncs_rollout", self.size),
+                             self.size)
+        self._tail = None
+        rest = self.steps % self.size
+        if rest:
+            self._tail = _cached("mapaccum", design, lambda: loop_step(design).mapaccum("ncs_rollout", rest), rest)
+
+    def __call__(self, state0, R, D):
+        R = np.atleast_2d(np.asarray(R, dtype=float))
+        D = np.atleast_2d(np.asarray(D, dtype=float))
+        if R.shape[1] != self.steps or D.shape[1] != self.steps:
+            raise ValueError(f"reference/disturbance have {R.shape[1]}/{D.shape[1]} columns; rollout has {self.steps} steps")
+        states, diags = [], []
+        s = ca.DM(np.asarray(state0, dtype=float))
+        k = 0
+        while k < self.steps:
+            fun = self.chunk if self.steps - k >= self.size else self._tail
+            width = fun.size2_in(1)
+            X, G = fun(s, R[:, k:k + width], D[:, k:k + width])
+            states.append(np.array(X))
+            diags.append(np.array(G))
+            s = X[:, -1]
+            k += width
+        return np.hstack(states), np.hstack(diags)
+
+
+def loop_rollout(design, steps: int) -> LoopRollout:
+    """The loop over ``steps`` samples via ``mapaccum`` (see ``LoopRollout``)."""
+    return LoopRollout(design, steps)
+
+
+def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
+    """Controller state with xi_hat = xhat0, zero filters, W = W0 (the prior), empty buffers."""
+    lay = controller_layout(design)
+    n, p, m = design.n, design.regressor_size, design.timing.m
+    xhat0 = design.xhat0 if xhat0 is None else np.asarray(xhat0, dtype=float)
+    W0 = design.prior if W0 is None else np.asarray(W0, dtype=float)
+    values = dict(xi_hat=xhat0, zeta=np.zeros((n - 1) * p), W=W0, ubuf=np.zeros(2 * m))
+    if "zbuf" in lay.names:
+        values["zbuf"] = np.tile(xhat0, 2 * m + 1)
+    return lay.pack(**values)
+
+
+def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:
+    """Loop state: plant at x0, controller at rest, sensor line filled with y(0), actuator line with 0."""
+    x0 = design.x0 if x0 is None else np.asarray(x0, dtype=float)
+    m = design.timing.m
+    return loop_layout(design).pack(
+        x=x0, ctrl=initial_controller_state(design, xhat0, W0), yline=np.full(m, x0[0]), uline=np.zeros(m)
+    )

@@ -1,0 +1,231 @@
+"""The whole design as one frozen object: settings, the parts derived from them, hash and TOML I/O."""
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from dataclasses import dataclass, fields
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from .basis import RBFBasis
+from .observer import ObserverGains, design_observer
+from .plant import Plant
+from .plant_registry import build_plant
+from .settings import (
+    AdaptationSettings,
+    BasisSettings,
+    ControllerSettings,
+    ModelSettings,
+    ObserverSettings,
+    PlantSettings,
+    PredictorSettings,
+    ReferenceSettings,
+    ScenarioSettings,
+    TimingSettings,
+)
+
+__all__ = ["Design", "load_design", "save_design", "DESIGN_FORMAT"]
+
+DESIGN_FORMAT = "ncskit-design/1"
+
+_SECTIONS = {
+    "plant": PlantSettings,
+    "timing": TimingSettings,
+    "model": ModelSettings,
+    "basis": BasisSettings,
+    "observer": ObserverSettings,
+    "adaptation": AdaptationSettings,
+    "predictor": PredictorSettings,
+    "controller": ControllerSettings,
+    "reference": ReferenceSettings,
+    "scenario": ScenarioSettings,
+}
+
+
+@dataclass(frozen=True)
+class Design:
+    """A complete, validated networked-controller design.
+
+    Each attribute is one frozen settings dataclass. Derived parts (``plant``, ``basis``,
+    ``gains``) are computed once on demand. Construct with ``Design.from_dict``, ``load_design``,
+    or ``dataclasses.replace`` on an existing design (``Design.with_``) to change a part; every
+    route re-runs the cross-part validation.
+    """
+
+    plant_settings: PlantSettings
+    timing: TimingSettings
+    model: ModelSettings
+    basis_settings: BasisSettings
+    observer: ObserverSettings
+    adaptation: AdaptationSettings
+    predictor: PredictorSettings
+    controller: ControllerSettings
+    reference: ReferenceSettings
+    scenario: ScenarioSettings
+
+    def __post_init__(self):
+        n = len(self.plant_settings.omega_lo)
+        checks = [
+            ("model.poles", len(self.model.poles), n),
+            ("basis.lo", len(self.basis_settings.lo), n),
+            ("observer.filter_roots", len(self.observer.filter_roots), n - 1),
+            ("controller.lam", len(self.controller.lam), n - 1),
+        ]
+        for name, got, want in checks:
+            if got != want:
+                raise ValueError(f"{name} has {got} entries; the plant has order n = {n}, so {want} are needed")
+        if self.scenario.x0 and len(self.scenario.x0) != n:
+            raise ValueError(f"scenario.x0 = {list(self.scenario.x0)!r}: need n = {n} values")
+        if self.scenario.xhat0 and len(self.scenario.xhat0) != n:
+            raise ValueError(f"scenario.xhat0 = {list(self.scenario.xhat0)!r}: need n = {n} values")
+        m = self.timing.m
+        if m > 0 and (2 * m) % self.predictor.substeps != 0:
+            raise ValueError(
+                f"predictor.substeps = {self.predictor.substeps}: must divide the horizon 2T/h = {2 * m} samples"
+            )
+        p = self.regressor_size
+        if self.adaptation.prior and len(self.adaptation.prior) != p:
+            raise ValueError(f"adaptation.prior has {len(self.adaptation.prior)} entries; the regressor has {p}")
+        # Building the plant validates the registry name and parameters.
+        plant = self.plant
+        g_d_centre = float(plant.g_d_function()(plant.omega.center))
+        if not self.controller.g_lo < g_d_centre:
+            raise ValueError(
+                f"controller.g_lo = {self.controller.g_lo!r}: the clip interval [g_lo, g_d] is empty "
+                f"(g_d = {g_d_centre:.6g} at the centre of Omega)"
+            )
+
+    # construction ----------------------------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: dict) -> "Design":
+        """Build from the TOML-shaped dict ``{"plant": {...}, "timing": {...}, ...}``."""
+        data = dict(data)
+        data.pop("format", None)
+        missing = [s for s in _SECTIONS if s not in data and s not in ("scenario",)]
+        if missing:
+            raise ValueError(f"design: missing section(s) {missing!r}")
+        unknown = set(data) - set(_SECTIONS)
+        if unknown:
+            raise ValueError(f"design: unknown section(s) {sorted(unknown)!r}; known: {list(_SECTIONS)!r}")
+        parts = {}
+        for section, klass in _SECTIONS.items():
+            value = data.get(section, {})
+            if not isinstance(value, dict):
+                raise ValueError(f"design: section [{section}] must be a table, got {value!r}")
+            parts[section] = klass.from_dict(value)
+        return cls(
+            plant_settings=parts["plant"],
+            timing=parts["timing"],
+            model=parts["model"],
+            basis_settings=parts["basis"],
+            observer=parts["observer"],
+            adaptation=parts["adaptation"],
+            predictor=parts["predictor"],
+            controller=parts["controller"],
+            reference=parts["reference"],
+            scenario=parts["scenario"],
+        )
+
+    def to_dict(self) -> dict:
+        out = {"format": DESIGN_FORMAT}
+        for section, attr in zip(_SECTIONS, (f.name for f in fields(self))):
+            out[section] = getattr(self, attr).to_dict()
+        return out
+
+    def with_(self, **changes) -> "Design":
+        """Copy with whole sections or single keys replaced: ``d.with_(timing={"T": 0.08})``."""
+        data = self.to_dict()
+        for section, value in changes.items():
+            if section not in _SECTIONS:
+                raise ValueError(f"design: unknown section {section!r}; known: {list(_SECTIONS)!r}")
+            data[section] = {**data[section], **value}
+        return Design.from_dict(data)
+
+    # derived parts ---------------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return len(self.plant_settings.omega_lo)
+
+    @cached_property
+    def plant(self) -> Plant:
+        ps = self.plant_settings
+        return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi)
+
+    @cached_property
+    def basis(self) -> RBFBasis:
+        bs = self.basis_settings
+        return RBFBasis.grid(bs.lo, bs.hi, bs.points, bs.widths)
+
+    @cached_property
+    def gains(self) -> ObserverGains:
+        return design_observer(self.model.poly, self.observer.filter_roots, self.observer.alpha0)
+
+    @property
+    def regressor_size(self) -> int:
+        """p = l (learn f only) or 2 l (learn f and g)."""
+        l = int(np.prod(self.basis_settings.points))
+        return l if self.adaptation.learn == "f_only" else 2 * l
+
+    @property
+    def prior(self) -> np.ndarray:
+        """W0, the centre of the projection set (zeros unless given)."""
+        if self.adaptation.prior:
+            return np.array(self.adaptation.prior)
+        return np.zeros(self.regressor_size)
+
+    @property
+    def x0(self) -> np.ndarray:
+        return np.array(self.scenario.x0) if self.scenario.x0 else np.zeros(self.n)
+
+    @property
+    def xhat0(self) -> np.ndarray:
+        return np.array(self.scenario.xhat0) if self.scenario.xhat0 else np.zeros(self.n)
+
+    @cached_property
+    def hash(self) -> str:
+        """SHA-256 of the canonical settings and of the plant's symbolic f, g, g_d."""
+        x = self.plant.symbols()
+        payload = {
+            "settings": self.to_dict(),
+            "f": str(self.plant.f(x)),
+            "g": str(self.plant.g(x)),
+            "g_d": str(self.plant.g_d(x)),
+        }
+        blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
+        return hashlib.sha256(blob).hexdigest()
+
+    def to_toml(self) -> str:
+        return tomli_w.dumps(self.to_dict())
+
+    @classmethod
+    def from_toml(cls, text: str) -> "Design":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"design file: not valid TOML ({exc})") from None
+        fmt = data.get("format", DESIGN_FORMAT)
+        if fmt != DESIGN_FORMAT:
+            raise ValueError(f"design file: format = {fmt!r}, this ncskit reads {DESIGN_FORMAT!r}")
+        return cls.from_dict(data)
+
+
+def load_design(path) -> Design:
+    """Read a design TOML file (``ValueError`` with the reason on any problem)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"design file {str(path)!r}: no such file")
+    return Design.from_toml(path.read_text())
+
+
+def save_design(design: Design, path, overwrite: bool = False) -> Path:
+    """Write ``design`` as TOML; refuses to replace an existing file unless ``overwrite``."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{str(path)!r} exists; pass overwrite=True to replace it")
+    path.write_text(design.to_toml())
+    return path
+

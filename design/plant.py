@@ -1,0 +1,137 @@
+"""The plant of eq. (1)-(2): a chain of integrators with unknown f, g and a bounded disturbance."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from .polynomials import require_finite
+
+__all__ = ["Plant", "Box"]
+
+SXFun = Callable[[ca.SX], ca.SX]
+
+
+@dataclass(frozen=True)
+class Box:
+    """Axis-aligned box ``{x : lo <= x <= hi}`` (the compact set Omega)."""
+
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+
+    def __post_init__(self):
+        lo = require_finite("omega.lo", self.lo)
+        hi = require_finite("omega.hi", self.hi)
+        if lo.shape != hi.shape or lo.ndim != 1:
+            raise ValueError(f"omega: lo {self.lo!r} and hi {self.hi!r} must be vectors of one length")
+        if np.any(hi <= lo):
+            raise ValueError(f"omega = [{self.lo!r}, {self.hi!r}]: empty region (need lo < hi in every coordinate)")
+        object.__setattr__(self, "lo", tuple(float(v) for v in lo))
+        object.__setattr__(self, "hi", tuple(float(v) for v in hi))
+
+    @property
+    def dim(self) -> int:
+        return len(self.lo)
+
+    @property
+    def center(self) -> np.ndarray:
+        return 0.5 * (np.array(self.lo) + np.array(self.hi))
+
+    @property
+    def halfwidth(self) -> np.ndarray:
+        return 0.5 * (np.array(self.hi) - np.array(self.lo))
+
+    def contains(self, x, margin: float = 0.0) -> bool:
+        x = np.asarray(x, dtype=float)
+        return bool(np.all(x >= np.array(self.lo) + margin) and np.all(x <= np.array(self.hi) - margin))
+
+    def grid(self, points_per_dim) -> np.ndarray:
+        """Tensor grid of points (rows), ``points_per_dim`` per coordinate, endpoints included."""
+        pts = np.broadcast_to(np.asarray(points_per_dim, dtype=int), (self.dim,))
+        axes = [np.linspace(l, h, int(p)) for l, h, p in zip(self.lo, self.hi, pts)]
+        mesh = np.meshgrid(*axes, indexing="ij")
+        return np.stack([m.ravel() for m in mesh], axis=1)
+
+
+@dataclass(frozen=True)
+class Plant:
+    """SISO plant ``x_i' = x_{i+1}``, ``x_n' = f(x) + g(x) u(t-T) + d(t)``, ``y = x_1`` (eq. 1).
+
+    Parameters
+    ----------
+    name : str
+        Registry name (used by design files).
+    n : int
+        Order.
+    f, g : callable
+        Functions of a CasADi ``SX`` column of length ``n`` returning a scalar ``SX``. Unknown to the
+        controller; used by the simulator, the true-model baseline and the assumption helpers.
+    g_sign : int
+        Known sign of g (+1 or -1).
+    g_d : callable
+        Known bound ``g_d(x) >= |g(x)|`` (Assumption 3), a function of ``SX``.
+    g0 : float
+        Lower bound ``|g(x)| >= g0 > 0`` on Omega (analysis only).
+    b_d : float
+        Disturbance bound ``|d| <= b_d``.
+    omega : Box
+        Region Omega on which the NN approximation is claimed.
+    u_max : float
+        Actuator saturation ``|u| <= u_max``.
+    params : dict
+        Physical parameters (kept for the design file and the hash).
+    """
+
+    name: str
+    n: int
+    f: SXFun = field(repr=False)
+    g: SXFun = field(repr=False)
+    g_sign: int
+    g_d: SXFun = field(repr=False)
+    g0: float
+    b_d: float
+    omega: Box
+    u_max: float
+    params: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not isinstance(self.n, int) or self.n < 1:
+            raise ValueError(f"plant.n = {self.n!r}: order must be an integer >= 1")
+        if self.g_sign not in (1, -1):
+            raise ValueError(f"plant.g_sign = {self.g_sign!r}: must be +1 or -1")
+        for pname in ("g0", "b_d", "u_max"):
+            require_finite(f"plant.{pname}", getattr(self, pname))
+        if self.g0 <= 0:
+            raise ValueError(f"plant.g0 = {self.g0!r}: Assumption 3 needs g0 > 0")
+        if self.b_d < 0:
+            raise ValueError(f"plant.b_d = {self.b_d!r}: disturbance bound must be >= 0")
+        if self.u_max <= 0:
+            raise ValueError(f"plant.u_max = {self.u_max!r}: saturation level must be > 0")
+        if self.omega.dim != self.n:
+            raise ValueError(f"plant.omega has dimension {self.omega.dim}, plant order is {self.n}")
+        for pname, value in self.params.items():
+            require_finite(f"plant.params.{pname}", value)
+
+    # symbolic pieces -----------------------------------------------------------------------------
+    def symbols(self) -> ca.SX:
+        return ca.SX.sym("x", self.n)
+
+    def dynamics(self, x: ca.SX, u, d) -> ca.SX:
+        """Right-hand side of eq. (1) with the applied input ``u`` and disturbance ``d``."""
+        xdot = [x[i + 1] for i in range(self.n - 1)]
+        xdot.append(self.f(x) + self.g(x) * u + d)
+        return ca.vertcat(*xdot)
+
+    def f_function(self) -> ca.Function:
+        x = self.symbols()
+        return ca.Function("f", [x], [self.f(x)])
+
+    def g_function(self) -> ca.Function:
+        x = self.symbols()
+        return ca.Function("g", [x], [self.g(x)])
+
+    def g_d_function(self) -> ca.Function:
+        x = self.symbols()
+        return ca.Function("g_d", [x], [self.g_d(x)])

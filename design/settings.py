@@ -1,0 +1,323 @@
+"""Frozen, validated settings dataclasses: one per part of the design (do-mpc style).
+
+Every constructor validates its own values and raises ``ValueError`` naming the parameter, the
+value and the reason. Cross-part checks (dimensions, T = m h, ...) live in ``Design``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from .polynomials import poly_from_roots, require_finite, require_hurwitz
+
+__all__ = [
+    "PlantSettings",
+    "TimingSettings",
+    "ModelSettings",
+    "BasisSettings",
+    "ObserverSettings",
+    "AdaptationSettings",
+    "PredictorSettings",
+    "ControllerSettings",
+    "ReferenceSettings",
+    "ScenarioSettings",
+    "PREDICTOR_KINDS",
+    "LEARN_MODES",
+    "PROJECTIONS",
+]
+
+PREDICTOR_KINDS = ("rollout", "rollout_innovation", "smith", "none", "true_model")
+"""``true_model`` is the oracle baseline: observer, predictor and control law use the plant's own f, g."""
+LEARN_MODES = ("f_and_g", "f_only")
+PROJECTIONS = ("box", "ball")
+
+
+def _tuple(name: str, value, length: int | None = None) -> tuple[float, ...]:
+    arr = np.atleast_1d(require_finite(name, value))
+    if arr.ndim != 1:
+        raise ValueError(f"{name} = {np.asarray(value).tolist()!r}: must be a flat list of numbers")
+    if length is not None and arr.size != length:
+        raise ValueError(f"{name} = {arr.tolist()!r}: need {length} values, got {arr.size}")
+    return tuple(float(v) for v in arr)
+
+
+def _scalar(name: str, value, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name} = {value!r}: must be a number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} = {value!r}: must be finite (no NaN or inf)")
+    if positive and v <= 0:
+        raise ValueError(f"{name} = {value!r}: must be > 0")
+    if nonneg and v < 0:
+        raise ValueError(f"{name} = {value!r}: must be >= 0")
+    return v
+
+
+def _int(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise ValueError(f"{name} = {value!r}: must be an integer")
+    if value < minimum:
+        raise ValueError(f"{name} = {value!r}: must be >= {minimum}")
+    return int(value)
+
+
+class _Settings:
+    """Shared dict conversion for the TOML round trip."""
+
+    def to_dict(self) -> dict:
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, tuple):
+                v = list(v)
+            elif isinstance(v, dict):
+                v = dict(sorted(v.items()))
+            out[f.name] = v
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"[{cls.section}] unknown key(s) {sorted(unknown)!r}; known: {sorted(known)!r}")
+        return cls(**data)
+
+
+@dataclass(frozen=True)
+class PlantSettings(_Settings):
+    """Which registered plant, its physical parameters, and the bounds the design relies on."""
+
+    section = "plant"
+    name: str
+    u_max: float
+    b_d: float
+    omega_lo: tuple[float, ...]
+    omega_hi: tuple[float, ...]
+    params: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"plant.name = {self.name!r}: must be a registered plant name")
+        object.__setattr__(self, "u_max", _scalar("plant.u_max", self.u_max, positive=True))
+        object.__setattr__(self, "b_d", _scalar("plant.b_d", self.b_d, nonneg=True))
+        lo = _tuple("plant.omega_lo", self.omega_lo)
+        hi = _tuple("plant.omega_hi", self.omega_hi, len(lo))
+        if any(h <= l for l, h in zip(lo, hi)):
+            raise ValueError(f"plant.omega = [{list(lo)}, {list(hi)}]: empty region (need lo < hi in every coordinate)")
+        object.__setattr__(self, "omega_lo", lo)
+        object.__setattr__(self, "omega_hi", hi)
+        object.__setattr__(self, "params", {k: _scalar(f"plant.params.{k}", v) for k, v in dict(self.params).items()})
+
+
+@dataclass(frozen=True)
+class TimingSettings(_Settings):
+    """Sampling period h, one-way delay T = m h, and RK4 sub-steps per sample."""
+
+    section = "timing"
+    h: float
+    T: float
+    rk4_substeps: int = 1
+
+    def __post_init__(self):
+        h = _scalar("timing.h", self.h, positive=True)
+        T = _scalar("timing.T", self.T, nonneg=True)
+        ratio = T / h
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+            raise ValueError(f"timing.T = {T!r}: not an integer multiple of h = {h!r} (T/h = {ratio:.12g})")
+        object.__setattr__(self, "h", h)
+        object.__setattr__(self, "T", T)
+        object.__setattr__(self, "rk4_substeps", _int("timing.rk4_substeps", self.rk4_substeps, 1))
+
+    @property
+    def m(self) -> int:
+        """Delay in samples, T = m h."""
+        return int(round(self.T / self.h))
+
+
+@dataclass(frozen=True)
+class ModelSettings(_Settings):
+    """Roots of s^n + a1 s^(n-1) + ... + an, the Hurwitz polynomial behind A_s (eq. 3)."""
+
+    section = "model"
+    poles: tuple[float, ...]
+
+    def __post_init__(self):
+        object.__setattr__(self, "poles", _tuple("model.poles", self.poles))
+        require_hurwitz("model.poles", poly_from_roots(self.poles))
+
+    @property
+    def poly(self) -> np.ndarray:
+        return poly_from_roots(self.poles)
+
+
+@dataclass(frozen=True)
+class BasisSettings(_Settings):
+    """RBF centres on a grid over ``[lo, hi]`` with per-coordinate widths."""
+
+    section = "basis"
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    points: tuple[int, ...]
+    widths: tuple[float, ...]
+
+    def __post_init__(self):
+        lo = _tuple("basis.lo", self.lo)
+        hi = _tuple("basis.hi", self.hi, len(lo))
+        if any(h <= l for l, h in zip(lo, hi)):
+            raise ValueError(f"basis box [{list(lo)}, {list(hi)}]: empty region (need lo < hi)")
+        pts = tuple(_int("basis.points", p, 1) for p in np.atleast_1d(self.points).tolist())
+        if len(pts) != len(lo):
+            raise ValueError(f"basis.points = {list(pts)!r}: need {len(lo)} values, one per coordinate")
+        w = _tuple("basis.widths", self.widths, len(lo))
+        if any(v <= 0 for v in w):
+            raise ValueError(f"basis.widths = {list(w)!r}: widths must be > 0")
+        object.__setattr__(self, "lo", lo)
+        object.__setattr__(self, "hi", hi)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "widths", w)
+
+
+@dataclass(frozen=True)
+class ObserverSettings(_Settings):
+    """det(sI - A_o) = N(s)(s + alpha0); N has the given n-1 roots."""
+
+    section = "observer"
+    filter_roots: tuple[float, ...]
+    alpha0: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "filter_roots", _tuple("observer.filter_roots", self.filter_roots))
+        require_hurwitz("observer.filter_roots", poly_from_roots(self.filter_roots))
+        object.__setattr__(self, "alpha0", _scalar("observer.alpha0", self.alpha0, positive=True))
+
+
+@dataclass(frozen=True)
+class AdaptationSettings(_Settings):
+    """Adaptive law W' = Proj(Gamma [psi_f y~ - sigma (W - W0)]), Gamma = gamma I.
+
+    ``projection = "box"`` keeps ``|W_i - W0_i| <= radius``; ``"ball"`` keeps ``||W - W0|| <= radius``.
+    An empty ``prior`` means W0 = 0.
+    """
+
+    section = "adaptation"
+    learn: str = "f_and_g"
+    g_c: float = 1.0
+    gamma: float = 2e4
+    sigma: float = 1e-4
+    projection: str = "box"
+    radius: float = 50.0
+    prior: tuple[float, ...] = ()
+
+    def __post_init__(self):
+        if self.learn not in LEARN_MODES:
+            raise ValueError(f"adaptation.learn = {self.learn!r}: must be one of {LEARN_MODES}")
+        if self.projection not in PROJECTIONS:
+            raise ValueError(f"adaptation.projection = {self.projection!r}: must be one of {PROJECTIONS}")
+        object.__setattr__(self, "g_c", _scalar("adaptation.g_c", self.g_c))
+        object.__setattr__(self, "gamma", _scalar("adaptation.gamma", self.gamma, nonneg=True))
+        object.__setattr__(self, "sigma", _scalar("adaptation.sigma", self.sigma, nonneg=True))
+        object.__setattr__(self, "radius", _scalar("adaptation.radius", self.radius, positive=True))
+        object.__setattr__(self, "prior", _tuple("adaptation.prior", self.prior) if len(self.prior) else ())
+
+
+@dataclass(frozen=True)
+class PredictorSettings(_Settings):
+    """Which predictor, and how many integration sub-steps the 2T rollout uses (must divide 2m)."""
+
+    section = "predictor"
+    kind: str = "rollout"
+    substeps: int = 20
+
+    def __post_init__(self):
+        if self.kind not in PREDICTOR_KINDS:
+            raise ValueError(f"predictor.kind = {self.kind!r}: must be one of {PREDICTOR_KINDS}")
+        object.__setattr__(self, "substeps", _int("predictor.substeps", self.substeps, 1))
+
+
+@dataclass(frozen=True)
+class ControllerSettings(_Settings):
+    """s = Lambda^T e_c with Lambda = [lam_1 .. lam_{n-1}, 1]; gain k; g_hat clipped to [g_lo, g_d]."""
+
+    section = "controller"
+    lam: tuple[float, ...]
+    k: float
+    g_lo: float
+
+    def __post_init__(self):
+        lam = _tuple("controller.lam", self.lam) if len(self.lam) else ()
+        object.__setattr__(self, "lam", lam)
+        poly = np.concatenate([[1.0], lam[::-1]])
+        require_hurwitz("controller.lam (s^(n-1) + lam_{n-1} s^(n-2) + ... + lam_1)", poly)
+        object.__setattr__(self, "k", _scalar("controller.k", self.k, positive=True))
+        object.__setattr__(self, "g_lo", _scalar("controller.g_lo", self.g_lo, positive=True))
+
+    @property
+    def Lambda(self) -> np.ndarray:
+        return np.array(list(self.lam) + [1.0])
+
+
+@dataclass(frozen=True)
+class ReferenceSettings(_Settings):
+    """y_d(t) = offset + amplitude sin(omega t); x_d = (y_d, y_d', ..., y_d^(n-1)) (eq. 5)."""
+
+    section = "reference"
+    amplitude: float
+    omega: float
+    offset: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "amplitude", _scalar("reference.amplitude", self.amplitude, nonneg=True))
+        object.__setattr__(self, "omega", _scalar("reference.omega", self.omega, nonneg=True))
+        object.__setattr__(self, "offset", _scalar("reference.offset", self.offset))
+
+    def vector(self, t, n: int) -> np.ndarray:
+        """(y_d, y_d', ..., y_d^(n)) at times t: shape (n+1,) or (n+1, len(t))."""
+        t = np.asarray(t, dtype=float)
+        rows = [self.amplitude * self.omega**k * np.sin(self.omega * t + k * np.pi / 2) for k in range(n + 1)]
+        rows[0] = rows[0] + self.offset
+        return np.array(rows)
+
+    def derivative_bounds(self, n: int) -> np.ndarray:
+        """sup_t |y_d^(k)| for k = 0..n (the reference tube)."""
+        b = np.array([self.amplitude * self.omega**k for k in range(n + 1)])
+        b[0] += abs(self.offset)
+        return b
+
+
+@dataclass(frozen=True)
+class ScenarioSettings(_Settings):
+    """The default simulation scenario and the initial set certified around it."""
+
+    section = "scenario"
+    t_final: float = 20.0
+    x0: tuple[float, ...] = ()
+    xhat0: tuple[float, ...] = ()
+    disturbance: str = "sine"
+    d_amplitude: float = 0.0
+    d_omega: float = 0.0
+    initial_radius: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        object.__setattr__(self, "t_final", _scalar("scenario.t_final", self.t_final, positive=True))
+        object.__setattr__(self, "x0", _tuple("scenario.x0", self.x0) if len(self.x0) else ())
+        object.__setattr__(self, "xhat0", _tuple("scenario.xhat0", self.xhat0) if len(self.xhat0) else ())
+        if self.disturbance not in ("sine", "none"):
+            raise ValueError(f"scenario.disturbance = {self.disturbance!r}: must be 'sine' or 'none'")
+        object.__setattr__(self, "d_amplitude", _scalar("scenario.d_amplitude", self.d_amplitude, nonneg=True))
+        object.__setattr__(self, "d_omega", _scalar("scenario.d_omega", self.d_omega, nonneg=True))
+        object.__setattr__(self, "initial_radius", _scalar("scenario.initial_radius", self.initial_radius, nonneg=True))
+        object.__setattr__(self, "seed", _int("scenario.seed", self.seed, 0))
+
+    def disturbance_samples(self, t) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        if self.disturbance == "none":
+            return np.zeros_like(t)
+        return self.d_amplitude * np.sin(self.d_omega * t)

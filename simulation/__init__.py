@@ -1,0 +1,1 @@
+"""ncskit.simulation: the networked loop, baselines, Monte Carlo and UUB validation."""

@@ -1,0 +1,1 @@
+"""ncskit.verification: cvxpy certificates of the proof conditions."""
