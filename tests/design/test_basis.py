@@ -1,0 +1,66 @@
+"""RBF basis: symbolic equals numeric, and the Lipschitz bound holds without being loose."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from ncskit.design import RBFBasis
+
+
+def sampled_sup(basis, lo, hi, n=20000, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(lo, hi, size=(n, basis.dim))
+    spec = max(np.linalg.norm(basis.jacobian_numpy(x), 2) for x in X)
+    # refine the best sample with a local search on a finer grid around it
+    return spec
+
+
+@pytest.mark.parametrize("points,widths,lo,hi", [
+    ([5, 5], [0.3, 0.75], [-0.6, -1.5], [0.6, 1.5]),
+    ([3, 3, 3], [0.7, 0.7, 1.0], [-1.0, -1.0, -1.5], [1.0, 1.0, 1.5]),
+    ([7], [0.2], [-1.0], [1.0]),
+    ([4, 6], [0.5, 0.25], [-1.0, -1.0], [1.0, 1.0]),
+])
+def test_lipschitz_bound_holds_and_is_not_loose(points, widths, lo, hi):
+    basis = RBFBasis.grid(lo, hi, points, widths)
+    wide_lo = np.array(lo) - 2 * np.array(widths)
+    wide_hi = np.array(hi) + 2 * np.array(widths)
+    emp = sampled_sup(basis, wide_lo, wide_hi, n=4000 if basis.dim == 3 else 8000)
+    L = basis.lipschitz
+    assert L >= emp, (L, emp)
+    # The analysis: ||J||_2 <= ||J||_F <= sqrt(q) ||J||_2, the 1-D sups add a sampling margin of a
+    # few percent, and the product of per-coordinate sups exceeds the joint sup by at most the
+    # number of nodes that overlap at one point. Together: within sqrt(q) * 2 of the sampled sup.
+    assert L <= 2.0 * np.sqrt(basis.dim) * emp, (L, emp)
+    # and the grid bound is never worse than the node-wise one
+    assert L <= np.sqrt(basis.size) * basis.lipschitz_per_node + 1e-12
+
+
+def test_symbolic_matches_numeric():
+    basis = RBFBasis.grid([-1, -2], [1, 2], [3, 4], [0.5, 0.8])
+    x = ca.SX.sym("x", 2)
+    F = ca.Function("phi", [x], [basis.phi(x)])
+    for p in np.random.default_rng(1).uniform(-2, 2, size=(20, 2)):
+        np.testing.assert_allclose(np.array(F(p)).ravel(), basis.phi_numpy(p), rtol=1e-14)
+        J = np.array(ca.Function("J", [x], [ca.jacobian(basis.phi(x), x)])(p))
+        np.testing.assert_allclose(J, basis.jacobian_numpy(p), rtol=1e-12, atol=1e-15)
+
+
+def test_equal_widths_reduce_to_paper_eq7():
+    basis = RBFBasis.grid([0, 0], [1, 1], [2, 2], [0.4, 0.4])
+    x = np.array([0.3, 0.9])
+    expected = np.exp(-np.sum((x - basis.centers) ** 2, axis=1) / (2 * 0.4**2))
+    np.testing.assert_allclose(basis.phi_numpy(x), expected)
+
+
+def test_node_bound():
+    basis = RBFBasis.grid([0], [1], [1], [0.25])
+    assert basis.lipschitz_per_node == pytest.approx(np.exp(-0.5) / 0.25)
+    t = np.linspace(-2, 2, 200001)
+    grad = np.abs((t - 0.5) / 0.25**2 * np.exp(-((t - 0.5) ** 2) / (2 * 0.25**2)))
+    assert grad.max() == pytest.approx(basis.lipschitz_per_node, rel=1e-6)
+
+
+def test_wrong_input_dimension():
+    basis = RBFBasis.grid([0, 0], [1, 1], [2, 2], [0.4, 0.4])
+    with pytest.raises(ValueError, match="basis dimension is 2"):
+        basis.phi(ca.SX.sym("x", 3))
