@@ -153,7 +153,8 @@ class Design:
     @cached_property
     def plant(self) -> Plant:
         ps = self.plant_settings
-        return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi)
+        return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi,
+                           disturbance=self.scenario.disturbance_samples)
 
     @cached_property
     def basis(self) -> RBFBasis:

@@ -186,11 +186,41 @@ class BasisSettings(_Settings):
 
 @dataclass(frozen=True)
 class ObserverSettings(_Settings):
-    """det(sI - A_o) = N(s)(s + alpha0); N has the given n-1 roots."""
+    """det(sI - A_o) = N(s)(s + alpha0); N has the given n-1 roots.
+
+    A design file may give ``poles = [...]`` (the n observer poles) instead: the fastest real pole
+    becomes -alpha0 and the others the roots of N (see ``from_poles``).
+    """
 
     section = "observer"
     filter_roots: tuple[float, ...]
     alpha0: float
+
+    @classmethod
+    def from_poles(cls, poles) -> "ObserverSettings":
+        """Observer poles -> (roots of N, alpha0): -alpha0 is the real pole of largest magnitude."""
+        p = np.atleast_1d(np.asarray(poles, dtype=complex))
+        if not np.all(np.isfinite(p)):
+            raise ValueError(f"observer.poles = {np.real_if_close(p).tolist()!r}: must be finite (no NaN or inf)")
+        if np.any(p.real >= 0):
+            raise ValueError(f"observer.poles = {np.real_if_close(p).tolist()!r}: not Hurwitz (need Re < 0 for every pole)")
+        real = [i for i in range(p.size) if abs(p[i].imag) < 1e-12]
+        if not real:
+            raise ValueError(f"observer.poles = {p.tolist()!r}: need at least one real pole for -alpha0")
+        i = max(real, key=lambda j: abs(p[j].real))
+        rest = np.delete(p, i)
+        if np.any(np.abs(rest.imag) > 0):
+            raise ValueError(f"observer.poles = {p.tolist()!r}: complex filter roots are not supported in a design file")
+        return cls(filter_roots=tuple(float(r.real) for r in rest), alpha0=float(-p[i].real))
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        if "poles" in data:
+            extra = set(data) - {"poles"}
+            if extra:
+                raise ValueError(f"[observer] give either poles or filter_roots/alpha0, not both (also got {sorted(extra)!r})")
+            return cls.from_poles(data["poles"])
+        return super().from_dict(data)
 
     def __post_init__(self):
         object.__setattr__(self, "filter_roots", _tuple("observer.filter_roots", self.filter_roots))

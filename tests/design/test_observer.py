@@ -62,3 +62,20 @@ def test_orders_one_to_four(model, filt, alpha0):
 def test_random_designs(params):
     model, filt, alpha0 = params
     check_design([-m for m in model], [-f - 0.37 * i for i, f in enumerate(filt)], alpha0)
+
+
+def test_observer_from_poles():
+    from ncskit.design import ObserverSettings, pendulum_design
+
+    s = ObserverSettings.from_poles([-40.0, -20.0])
+    assert s.filter_roots == (-20.0,) and s.alpha0 == 40.0
+    d = pendulum_design().with_(observer={"filter_roots": [-60.0], "alpha0": 120.0})
+    data = d.to_dict()
+    data["observer"] = {"poles": [-60.0, -120.0]}
+    from ncskit.design import Design
+
+    assert Design.from_dict(data).hash == d.hash
+    with pytest.raises(ValueError, match="observer.poles"):
+        ObserverSettings.from_poles([float("nan"), -3.0])
+    with pytest.raises(ValueError, match="not Hurwitz"):
+        ObserverSettings.from_poles([5.0, -3.0])
