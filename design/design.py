@@ -142,7 +142,11 @@ class Design:
         for section, value in changes.items():
             if section not in _SECTIONS:
                 raise ValueError(f"design: unknown section {section!r}; known: {list(_SECTIONS)!r}")
-            data[section] = {**data[section], **value}
+            # A key that is an alternative spelling of the whole section (observer.poles) replaces it.
+            if set(value) & getattr(_SECTIONS[section], "whole_section_keys", set()):
+                data[section] = dict(value)
+            else:
+                data[section] = {**data[section], **value}
         return Design.from_dict(data)
 
     # derived parts ---------------------------------------------------------------------------------

@@ -193,6 +193,7 @@ class ObserverSettings(_Settings):
     """
 
     section = "observer"
+    whole_section_keys = {"poles"}
     filter_roots: tuple[float, ...]
     alpha0: float
 

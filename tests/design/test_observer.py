@@ -79,3 +79,11 @@ def test_observer_from_poles():
         ObserverSettings.from_poles([float("nan"), -3.0])
     with pytest.raises(ValueError, match="not Hurwitz"):
         ObserverSettings.from_poles([5.0, -3.0])
+
+
+def test_with_observer_poles_replaces_the_section():
+    from ncskit.design import pendulum_design
+
+    d = pendulum_design().with_(observer={"poles": [-60.0, -120.0]})
+    assert d.observer.filter_roots == (-60.0,) and d.observer.alpha0 == 120.0
+    np.testing.assert_allclose(np.sort(np.linalg.eigvals(d.gains.A_o).real), [-120.0, -60.0])
