@@ -1,0 +1,52 @@
+"""Every proof-checking notebook executes headless and asserts its claims; tampering makes it fail."""
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+from nbclient.exceptions import CellExecutionError
+
+NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+ALL = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+
+
+def run_notebook(path: Path, **params):
+    """Execute ``path`` with the parameter cell's values overridden (papermill-style injection)."""
+    nb = nbformat.read(path, as_version=4)
+    cells = [c for c in nb.cells if "parameters" in c.metadata.get("tags", [])]
+    assert len(cells) == 1, f"{path.name}: needs exactly one cell tagged 'parameters'"
+    for key, value in params.items():
+        assert f"{key} =" in cells[0].source, f"{path.name}: parameter {key} not in the parameters cell"
+        cells[0].source += f"\n{key} = {value!r}"
+    NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
+    return nb
+
+
+def test_notebooks_exist():
+    names = [p.name for p in ALL]
+    assert names, "no notebooks found"
+
+
+@pytest.mark.parametrize("path", ALL, ids=[p.stem for p in ALL])
+def test_committed_without_outputs(path):
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            assert not cell.outputs and cell.execution_count is None, f"{path.name} has stored outputs"
+
+
+@pytest.mark.parametrize("path", ALL, ids=[p.stem for p in ALL])
+def test_notebook_runs_and_asserts(path):
+    run_notebook(path)
+
+
+TAMPERING = [
+    ("03_predictor_identity.ipynb", "flip_sign", "predictor identity"),
+]
+
+
+@pytest.mark.parametrize("name,tamper,message", TAMPERING, ids=[t[0][:2] + "-" + t[1] for t in TAMPERING])
+def test_tampering_fails_the_notebook(name, tamper, message):
+    with pytest.raises(CellExecutionError) as info:
+        run_notebook(NOTEBOOKS / name, TAMPER=tamper)
+    assert message in str(info.value)
