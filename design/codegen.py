@@ -195,8 +195,8 @@ def certificate_digest(design, certificate=None, compute: bool = True) -> Certif
     if certificate is None:
         certify, _ = _verification_api()
         if not compute or certify is None:
-            return CertificateDigest(False, source="none (ncskit.verification.certify not available)"
-                                     if compute else "none (certification skipped)")
+            return CertificateDigest(False, source="ncskit.verification.certify not available"
+                                     if compute else "certification skipped")
         certificate = certify(design)
         source = "computed by ncskit.verification.certify at export"
     elif isinstance(certificate, (str, Path)):

@@ -1,0 +1,57 @@
+"""``ncskit export-c``: write the controller step of a design as self-contained C (CasADi + a small wrapper)."""
+from __future__ import annotations
+
+
+def run(args) -> int:
+    """Export ``args.design`` (default: the pendulum benchmark) into ``args.out``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``design``, ``out``, ``force``, ``certificate``, ``no_certify``, ``float``.
+
+    Returns
+    -------
+    int
+        0 on success (errors raise ``ValueError``/``FileExistsError``, which ``ncskit.cli`` reports).
+    """
+    from ncskit.design import load_design, pendulum_design
+    from ncskit.design.codegen import export_c
+
+    design = load_design(args.design) if args.design else pendulum_design()
+    result = export_c(
+        design,
+        args.out,
+        certificate=args.certificate,
+        real="float" if args.float else "double",
+        force=args.force,
+        compute_certificate=not args.no_certify,
+    )
+    dg = result.digest
+    ops = result.operations
+    print(f"ncskit export-c: design {design.hash[:12]} ({design.plant_settings.name}, predictor "
+          f"{design.predictor.kind}, m = {design.timing.m}), casadi_real = {result.real}")
+    print(f"  step: {ops['flops']} floating-point operations ({ops['transcendental']} exp/sin/... calls)")
+    if dg.present:
+        radii = ", ".join(f"{k} {v:.4g}" for k, v in dg.radii.items())
+        print(f"  certificate: {'all checks passed' if dg.passed else 'NOT all checks passed'}; radii {radii} "
+              f"({dg.source})")
+    else:
+        print(f"  certificate: none, {dg.source}; the header says NCS_CERT_PRESENT 0")
+    print(f"  wrote {len(result.files)} files to {result.directory}: " + ", ".join(result.files))
+    print(f"  build: make -C {result.directory}   (or cmake -S {result.directory} -B {result.directory}/build)")
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``export-c`` sub-command to ``sub`` (an argparse sub-parsers object)."""
+    p = sub.add_parser("export-c", help="write the controller step as self-contained C (controller.c, ncs_controller.h, ...)")
+    p.add_argument("design", nargs="?", help="design TOML (default: the shipped pendulum design)")
+    p.add_argument("--out", default="ncskit-out/c", help="output directory (default ./ncskit-out/c)")
+    p.add_argument("--force", action="store_true", help="overwrite files that ncskit did not write")
+    p.add_argument("--certificate", metavar="FILE",
+                   help="certificate JSON of this design (default: run ncskit.verification.certify if available)")
+    p.add_argument("--no-certify", action="store_true",
+                   help="do not compute a certificate when none is given (header says NCS_CERT_PRESENT 0)")
+    p.add_argument("--float", action="store_true", help="single precision controller (casadi_real = float)")
+    p.set_defaults(func=run)
