@@ -37,7 +37,20 @@ def run(args) -> int:
               f"{m['max_u']:8.3g} {m['wall_time']:9.2f}")
     written = plot_comparison(runs, out, stem="demo_tracking")
     print("\nplots: " + ", ".join(str(p) for p in written))
+    _print_notebooks()
     return 0
+
+
+def _print_notebooks() -> None:
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2] / "notebooks"
+    if root.is_dir():
+        names = sorted(p.name for p in root.glob("[0-9][0-9]_*.ipynb"))
+        print(f"\nproof-checking notebooks in {root}: {', '.join(names)}")
+        print("open them with `make notebooks` (Jupyter Lab) from the repository root")
+    else:
+        print("\nproof-checking notebooks: see notebooks/ in the ncskit source repository (`make notebooks`)")
 
 
 def register(sub) -> None:
