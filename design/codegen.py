@@ -30,10 +30,11 @@ Semantics of the wrapper (``ncs_controller.c``):
   live on the stack of ``ncs_step_ex``, so distinct ``ncs_state`` objects may be stepped concurrently.
 
 Precision. ``real="float"`` generates the controller with ``casadi_real = float`` (the example's plant stays
-double). On the pendulum benchmark (20 s, rollout at m = 50) the float controller's control differs from the
-double one by at most about 1e-3 (with |u| up to about 10) and the tracking error by about 1e-5 rad; see
-``FLOAT_ACCURACY`` and ``tests/export/test_export_c.py::test_float_accuracy``, which checks the documented
-bounds. The double export reproduces ``loop_rollout`` to |du| <= 1e-12 (1 + |u|) at every step.
+double). On the pendulum benchmark (20 s, rollout at m = 50, |u| up to 5.2) the float controller's control
+differs from the double one by at most 2.6e-5 and the plant angle x1 by at most 5.6e-7 rad (CasADi 3.8.2, gcc 12,
+x86-64); ``FLOAT_ACCURACY`` holds these figures and the bounds (4x to 9x larger) that
+``tests/export/test_export_c.py`` checks. The double export reproduces ``loop_rollout`` to
+|du| <= 1e-12 (1 + |u|) at every step (bit-for-bit on this machine).
 
 The speed-up from CasADi's common-subexpression elimination (``cse=True``, the default) does not change any
 value: the eliminated nodes are identical expressions, so the generated code evaluates the same operations in
@@ -84,10 +85,12 @@ EXPORT_FILES = (
 
 FLOAT_ACCURACY = {
     "design": "pendulum_design() (rollout, m = 50), 20 s",
-    "max_abs_du": 1e-3,
-    "max_abs_dx1": 1e-4,
+    "measured_max_abs_du": 2.6e-5,
+    "measured_max_abs_dx1": 5.6e-7,
+    "bound_max_abs_du": 1e-4,
+    "bound_max_abs_dx1": 5e-6,
 }
-"""Bounds the float export meets against the double export on the pendulum benchmark (checked by the tests)."""
+"""Float export against the double export on the pendulum benchmark: measured figures and the tested bounds."""
 
 _TEMPLATE_DIR = Path(__file__).with_name("c")
 _CERT_RADII = ("observer", "prediction", "tracking")
@@ -526,10 +529,11 @@ def _readme(design, real, digest, sizes) -> str:
                      f"({digest.source}); the radii constants are `HUGE_VAL` (no bound).")
     if real == "float":
         precision_text = (
-            "Single precision (`casadi_real = float`). Measured on the pendulum benchmark (20 s, rollout at "
-            f"m = 50) against the double export: max |du| <= {FLOAT_ACCURACY['max_abs_du']:g} and max |dx1| <= "
-            f"{FLOAT_ACCURACY['max_abs_dx1']:g}; the errors come mostly from the adaptation (gamma h psi_f y~ with "
-            "y~ resolved to float epsilon). Compare `ncs_example` of a double export to check your design.")
+            "Single precision (`casadi_real = float`; the example's plant stays double). Measured on ncskit's "
+            "pendulum benchmark (20 s, rollout at m = 50, |u| up to 5.2) against the double export: max |du| = "
+            f"{FLOAT_ACCURACY['measured_max_abs_du']:g}, max |dx1| = {FLOAT_ACCURACY['measured_max_abs_dx1']:g} rad "
+            f"(tested bounds {FLOAT_ACCURACY['bound_max_abs_du']:g} and {FLOAT_ACCURACY['bound_max_abs_dx1']:g}). "
+            "For another design, export it in double as well and compare the two `ncs_example` trajectories.")
     else:
         precision_text = ("Double precision. The example reproduces ncskit's `loop_rollout` to "
                           "|du| <= 1e-12 (1 + |u|) at every step (tested).")

@@ -1,0 +1,375 @@
+"""The C export (issue 5): strict builds, agreement with the Python/CasADi loop, sanitizers, make/CMake, float.
+
+Everything is compiled once per module (fixtures); the expensive piece is the pendulum rollout at m = 50
+(controller.c is about 14 000 operations). The Python reference is ``loop_rollout`` driven by a reference
+computed with ``math.sin`` (glibc, the same libm the C example calls), so both sides see identical inputs.
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ncskit.design import (
+    controller_layout,
+    controller_step,
+    diag_layout,
+    initial_controller_state,
+    initial_loop_state,
+    loop_rollout,
+    pendulum_design,
+    plant_step,
+)
+from ncskit.design import codegen
+from ncskit.design.codegen import EXPORT_FILES, FLOAT_ACCURACY, export_c
+
+HERE = Path(__file__).parent
+GCC = shutil.which("gcc")
+CLANG = shutil.which("clang")
+STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"]
+SANITIZE = ["-std=c99", "-O0", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
+            "-fno-sanitize-recover=all", "-Wall", "-Wextra", "-Werror"]
+SOURCES = ("controller.c", "ncs_controller.c", "plant.c", "main.c")
+
+pytestmark = pytest.mark.skipif(GCC is None, reason="gcc not installed: the C export tests need a C compiler")
+
+
+class FakeCertificate:
+    """A test double shaped like the contract's Certificate (design_hash, passed, radii, digest())."""
+
+    def __init__(self, design_hash, passed=True, radii=None):
+        self.design_hash = design_hash
+        self.passed = passed
+        self.radii = {"observer": 0.0125, "prediction": 0.03, "tracking": math.inf} if radii is None else radii
+        self.checks = []
+
+    def digest(self):
+        return {"design_hash": self.design_hash, "passed": self.passed, "radii": dict(self.radii)}
+
+    def to_json(self):
+        return json.dumps({"format": "ncskit-certificate/1", "design_hash": self.design_hash, "passed": self.passed,
+                           "radii": {k: (v if math.isfinite(v) else "inf") for k, v in self.radii.items()},
+                           "checks": [{"name": "gain", "passed": self.passed, "value": 1.0, "threshold": 2.0}]})
+
+
+def _run(cmd, cwd=None, timeout=120, **kw):
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, **kw)
+    assert proc.returncode == 0, f"{' '.join(map(str, cmd))} failed ({proc.returncode}):\n{proc.stderr[-4000:]}"
+    return proc
+
+
+def _build(cc, flags, directory: Path, tag: str, sources=SOURCES, extra=()) -> dict:
+    """Compile ``sources`` of an export into objects ``<stem>.<tag>.o``; link ncs_example.<tag>."""
+    objs = {}
+    for src in sources:
+        obj = directory / f"{Path(src).stem}.{tag}.o"
+        _run([cc, *flags, "-I", str(directory), "-c", str(directory / src), "-o", str(obj)])
+        objs[src] = obj
+    exe = directory / f"ncs_example.{tag}"
+    _run([cc, *flags, "-o", str(exe), *[str(objs[s]) for s in SOURCES if s in objs], *extra, "-lm"])
+    return {"objects": objs, "exe": exe}
+
+
+def _csv(text: str) -> np.ndarray:
+    return np.genfromtxt(io.StringIO(text), delimiter=",", names=True)
+
+
+def _inputs(design, N):
+    """Reference rows and disturbance samples with math.sin, in ncskit's operation order."""
+    h, n = design.timing.h, design.n
+    ref, sc = design.reference, design.scenario
+    t = np.arange(N) * h
+    R = np.array([[ref.amplitude * ref.omega**k * math.sin(ref.omega * tk + k * np.pi / 2) for tk in t]
+                  for k in range(n + 1)])
+    R[0] = R[0] + ref.offset
+    D = np.array([sc.d_amplitude * math.sin(sc.d_omega * tk) for tk in t]) if sc.disturbance == "sine" \
+        else np.zeros(N)
+    return R, D[None, :]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def design():
+    return pendulum_design()
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory, design):
+    """The double export of the pendulum design, with a contract-shaped certificate (one radius inf)."""
+    out = tmp_path_factory.mktemp("export_double")
+    return export_c(design, out, certificate=FakeCertificate(design.hash), compute_certificate=False)
+
+
+@pytest.fixture(scope="module")
+def gcc_build(exported):
+    return _build(GCC, STRICT, exported.directory, "gcc")
+
+
+@pytest.fixture(scope="module")
+def c_run(gcc_build):
+    return _csv(_run([str(gcc_build["exe"])]).stdout)
+
+
+@pytest.fixture(scope="module")
+def py_run(design):
+    N = int(round(design.scenario.t_final / design.timing.h))
+    R, D = _inputs(design, N)
+    _, G = loop_rollout(design, N)(initial_loop_state(design), R, D)
+    return {"R": R, "G": G.T, "N": N}
+
+
+# ---------------------------------------------------------------------------------------------------------------
+def test_export_writes_every_file_and_no_file_needs_python(exported):
+    names = sorted(p.name for p in exported.directory.iterdir() if not p.name.startswith("."))
+    assert sorted(EXPORT_FILES) == [n for n in names if n in EXPORT_FILES]
+    allowed = {"math.h", "stdio.h", "stdlib.h", "string.h", "controller.h", "plant.h", "ncs_controller.h"}
+    for name in EXPORT_FILES:
+        text = (exported.directory / name).read_text()
+        assert "Python.h" not in text and "casadi/" not in text and "#!/usr/bin/env python" not in text
+        if name.endswith((".c", ".h")):
+            included = set(re.findall(r'#include\s*[<"]([^>"]+)[>"]', text))
+            assert included <= allowed, (name, included - allowed)
+    for build_file in ("Makefile", "CMakeLists.txt"):  # no rule runs Python (comments may mention it)
+        rules = [ln for ln in (exported.directory / build_file).read_text().splitlines() if not ln.startswith("#")]
+        assert not any("python" in ln.lower() for ln in rules), build_file
+
+
+def test_header_constants(exported, design):
+    h = (exported.directory / "ncs_controller.h").read_text()
+    lay = controller_layout(design)
+
+    def define(name):
+        m = re.search(rf"^#define {name}\s+(\S+)", h, re.M)
+        assert m, name
+        return m.group(1)
+
+    assert define("NCS_DESIGN_HASH") == f'"{design.hash}"'
+    assert define("NCS_CERT_DESIGN_HASH") == f'"{design.hash}"'
+    assert define("NCS_CERT_PRESENT") == "1" and define("NCS_CERT_PASSED") == "1"
+    assert float(define("NCS_CERT_RADIUS_OBSERVER")) == 0.0125
+    assert float(define("NCS_CERT_RADIUS_PREDICTION")) == 0.03
+    assert define("NCS_CERT_RADIUS_TRACKING") == "HUGE_VAL"
+    assert int(define("NCS_STATE_SIZE")) == lay.size
+    assert int(define("NCS_M")) == design.timing.m and float(define("NCS_H")) == design.timing.h
+    assert define("NCS_PREDICTOR") == '"rollout"'
+    assert int(define("NCS_STATE_UBUF_OFFSET")) == lay.slice("ubuf").start
+    assert "typedef double ncs_real;" in h
+    assert design.to_toml().splitlines()[1].strip() in h  # the design itself is in the trailing comment
+
+
+def test_strict_gcc_build(gcc_build):
+    assert gcc_build["exe"].is_file()
+
+
+def test_clang_build(exported):
+    if CLANG is None:
+        pytest.skip("clang not installed: only gcc was checked (apt-get install clang to check both)")
+    _build(CLANG, STRICT, exported.directory, "clang")
+
+
+def test_c_loop_matches_python_loop(c_run, py_run, design):
+    """The 20 s benchmark in C against loop_rollout: |du| <= 1e-12 (1 + |u|) at every step, in double."""
+    G, N = py_run["G"], py_run["N"]
+    lay = diag_layout(design.n)
+    assert c_run.shape == (N,)
+    np.testing.assert_array_equal(c_run["ref0"], py_run["R"][0])  # identical inputs on both sides
+    u_py = lay.get(G, "u")[:, 0]
+    du = np.abs(c_run["u"] - u_py)
+    assert np.all(du <= 1e-12 * (1 + np.abs(u_py))), f"max |du| = {du.max():.3g} at step {int(du.argmax())}"
+    assert np.all(c_run["status"] == 0)
+    for i in range(design.n):
+        np.testing.assert_allclose(c_run[f"x{i + 1}"], lay.get(G, "x")[:, i], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(c_run[f"x_p{i + 1}"], lay.get(G, "x_p")[:, i], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(c_run["u_applied"], lay.get(G, "u_applied")[:, 0], rtol=0, atol=1e-12)
+    assert np.max(np.abs(u_py)) > 1.0  # the comparison is not a trivially quiet run
+
+
+def test_dropped_measurements_predict_open_loop(gcc_build, design):
+    """Every 7th measurement dropped: the C loop equals a Python loop calling controller_step with valid = 0."""
+    steps, period = 1500, 7
+    c = _csv(_run([str(gcc_build["exe"]), str(steps), str(period)]).stdout)
+    ctrl, plant = controller_step(design), plant_step(design)
+    R, D = _inputs(design, steps)
+    m = design.timing.m
+    x = design.x0.copy()
+    state = initial_controller_state(design)
+    yline, uline = [x[0]] * m, [0.0] * m
+    for k in range(steps):
+        valid = 0.0 if k % period == period - 1 else 1.0
+        y_m = yline[-1] if m else x[0]
+        u, state_next, _ = ctrl(y_m if valid else 0.0, R[:, k], valid, state)
+        u = float(u)
+        assert abs(c["u"][k] - u) <= 1e-12 * (1 + abs(u)), k
+        assert c["status"][k] == (0 if valid else 1)
+        state = np.array(state_next).ravel()
+        u_applied = uline[-1] if m else u
+        y_now = x[0]
+        x = np.array(plant(x, u_applied, D[0, k])).ravel()
+        yline, uline = [y_now] + yline[:-1], [u] + uline[:-1]
+
+
+def test_no_heap_no_global_mutable_state(gcc_build):
+    """nm: no data/bss symbols (only const rodata) and no allocator in the controller objects."""
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("nm (binutils) not installed")
+    for src in ("controller.c", "ncs_controller.c"):
+        out = _run([nm, str(gcc_build["objects"][src])]).stdout
+        assert out.strip()
+        mutable = [line for line in out.splitlines() if len(line.split()) >= 2 and line.split()[-2] in "BbDdCGgSs"]
+        assert not mutable, f"{src} has mutable static data: {mutable}"
+        undefined = {line.split()[-1] for line in out.splitlines() if line.split()[-2:-1] == ["U"]}
+        assert not undefined & {"malloc", "calloc", "realloc", "free"}, (src, undefined)
+
+
+def test_sanitizers_loop_and_fuzz(exported):
+    """ASan + UBSan: the benchmark loop (with dropped samples) and the fuzz driver run without a report."""
+    d = exported.directory
+    san = _build(GCC, SANITIZE, d, "san", sources=SOURCES)
+    env = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0", "UBSAN_OPTIONS": "print_stacktrace=1",
+           "PATH": "/usr/bin:/bin"}
+    loop = _run([str(san["exe"]), "20000", "13"], env=env)
+    assert "runtime error" not in loop.stderr and "Sanitizer" not in loop.stderr, loop.stderr[-2000:]
+    assert len(loop.stdout.splitlines()) == 20001
+    fuzz_obj = d / "fuzz_driver.san.o"
+    _run([GCC, *SANITIZE, "-I", str(d), "-c", str(HERE / "fuzz_driver.c"), "-o", str(fuzz_obj)])
+    fuzz = d / "fuzz_driver.san"
+    _run([GCC, *SANITIZE, "-o", str(fuzz), str(fuzz_obj), str(san["objects"]["ncs_controller.c"]),
+          str(san["objects"]["controller.c"]), "-lm"])
+    for seed in ("1", "2"):
+        res = _run([str(fuzz), "20000", seed], env=env)
+        assert "runtime error" not in res.stderr and "Sanitizer" not in res.stderr, res.stderr[-2000:]
+        assert res.stdout.startswith("fuzz ok")
+        counts = dict(re.findall(r"(\w+) (\d+)", res.stdout.split(";", 1)[1]))
+        assert all(int(counts[k]) > 100 for k in ("ok", "dropped", "err_measurement", "err_reference")), res.stdout
+
+
+def test_float_accuracy(tmp_path_factory, design, c_run):
+    """casadi_real = float against the double export over the 20 s benchmark, within the documented bounds."""
+    out = tmp_path_factory.mktemp("export_float")
+    res = export_c(design, out, real="float", compute_certificate=False)
+    h = (out / "ncs_controller.h").read_text()
+    assert "typedef float ncs_real;" in h and "#define casadi_real float" in (out / "controller.h").read_text()
+    exe = _build(GCC, STRICT, out, "gcc")["exe"]
+    f = _csv(_run([str(exe)]).stdout)
+    assert res.real == "float" and np.all(f["status"] == 0)
+    du = np.max(np.abs(f["u"] - c_run["u"]))
+    dx = np.max(np.abs(f["x1"] - c_run["x1"]))
+    assert du <= FLOAT_ACCURACY["bound_max_abs_du"], du
+    assert dx <= FLOAT_ACCURACY["bound_max_abs_dx1"], dx
+    assert du > 0  # it really is single precision
+
+
+@pytest.fixture(scope="module")
+def small_export(tmp_path_factory):
+    """A cheap design (m = 5) for the build-system tests."""
+    d = pendulum_design().with_(timing={"T": 0.005}, predictor={"substeps": 5})
+    out = tmp_path_factory.mktemp("export_small")
+    export_c(d, out, compute_certificate=False)
+    return out
+
+
+def test_plain_make_and_cmake(small_export):
+    make = shutil.which("make")
+    if make is None:
+        pytest.skip("make not installed")
+    env = {"PATH": "/usr/bin:/bin"}
+    _run([make, "-s", "CFLAGS=" + " ".join(STRICT)], cwd=small_export, env=env)
+    a = _run([str(small_export / "ncs_example"), "300"]).stdout
+    assert len(a.splitlines()) == 301
+    # plain `make` with no arguments uses the Makefile's own CFLAGS
+    _run([make, "-s", "clean"], cwd=small_export, env=env)
+    _run([make, "-s"], cwd=small_export, env=env)
+    assert _run([str(small_export / "ncs_example"), "300"]).stdout == a
+    cmake = shutil.which("cmake")
+    if cmake is None:
+        pytest.skip("cmake not installed (make build checked)")
+    build = small_export / "build"
+    _run([cmake, "-S", str(small_export), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
+          "-DCMAKE_C_FLAGS=-Wall -Wextra -Werror"], env=env)
+    _run([cmake, "--build", str(build)], env=env)
+    assert _run([str(build / "ncs_example"), "300"]).stdout == a
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# certificate handling and output directory (no compiler needed, but cheap)
+def test_certificate_of_another_design_is_refused(tmp_path, design):
+    with pytest.raises(ValueError, match="another design"):
+        export_c(design, tmp_path / "x", certificate=FakeCertificate("0" * 64), compute_certificate=False)
+    assert not (tmp_path / "x" / "controller.c").exists()
+
+
+def test_certificate_json_file(tmp_path, design, monkeypatch):
+    """--certificate FILE with the contract's JSON (parsed by ncskit when verification has no Certificate)."""
+    monkeypatch.setattr(codegen, "_verification_api", lambda: (None, None))
+    good = tmp_path / "cert.json"
+    good.write_text(FakeCertificate(design.hash, passed=False).to_json())
+    dg = codegen.certificate_digest(design, good)
+    assert dg.present and not dg.passed and dg.radii["observer"] == 0.0125 and math.isinf(dg.radii["tracking"])
+    bad = tmp_path / "other.json"
+    bad.write_text(FakeCertificate("f" * 64).to_json())
+    with pytest.raises(ValueError, match="another design"):
+        codegen.certificate_digest(design, bad)
+    with pytest.raises(ValueError, match="no such file"):
+        codegen.certificate_digest(design, tmp_path / "missing.json")
+
+
+def test_certificate_computed_when_certify_exists(design, monkeypatch):
+    calls = []
+
+    def fake_certify(d, assumptions=None):
+        calls.append(d.hash)
+        return FakeCertificate(d.hash)
+
+    monkeypatch.setattr(codegen, "_verification_api", lambda: (fake_certify, None))
+    dg = codegen.certificate_digest(design, None)
+    assert calls == [design.hash] and dg.present and dg.passed and "certify" in dg.source
+    assert not codegen.certificate_digest(design, None, compute=False).present
+    monkeypatch.setattr(codegen, "_verification_api", lambda: (None, None))
+    assert not codegen.certificate_digest(design, None).present
+
+
+@pytest.mark.slow
+def test_real_certificate_if_available(design):
+    """With the verification layer's certify (issue 3) in place, its certificate goes into the digest."""
+    certify, _ = codegen._verification_api()
+    if certify is None:
+        pytest.skip("ncskit.verification.certify not available yet; the contract is tested with a test double")
+    cert = certify(design)
+    dg = codegen.certificate_digest(design, cert)
+    assert dg.design_hash == design.hash and dg.passed == bool(cert.passed)
+    assert set(("observer", "prediction", "tracking")) <= set(dg.radii)
+
+
+def test_refuses_to_overwrite_user_files(tmp_path, design):
+    out = tmp_path / "c"
+    out.mkdir()
+    (out / "Makefile").write_text("# mine\n")
+    with pytest.raises(FileExistsError, match="--force"):
+        export_c(design, out, compute_certificate=False)
+    assert (out / "Makefile").read_text() == "# mine\n"
+    assert not (out / "controller.c").exists()
+    export_c(design, out, compute_certificate=False, force=True)
+    assert "ncskit" in (out / "Makefile").read_text()
+    export_c(design, out, compute_certificate=False)  # its own files: no --force needed
+
+
+def test_cli(tmp_path, design, monkeypatch):
+    from ncskit.cli import main
+
+    monkeypatch.setattr(codegen, "_verification_api", lambda: (None, None))  # the fake JSON, parsed by ncskit
+    toml = tmp_path / "d.toml"
+    toml.write_text(design.with_(timing={"T": 0.002}, predictor={"substeps": 4}).to_toml())
+    assert main(["export-c", str(toml), "--out", str(tmp_path / "o"), "--no-certify", "--float"]) == 0
+    assert "typedef float ncs_real;" in (tmp_path / "o" / "ncs_controller.h").read_text()
+    cert = tmp_path / "wrong.json"
+    cert.write_text(FakeCertificate("a" * 64).to_json())
+    assert main(["export-c", str(toml), "--out", str(tmp_path / "p"), "--certificate", str(cert)]) == 2
+    assert main(["export-c", str(toml), "--out", str(tmp_path / "p"), "--certificate", str(tmp_path / "nope")]) == 2
