@@ -1,4 +1,11 @@
-"""The networked closed loop run through the design's CasADi rollout (shift-register delays, ZOH)."""
+"""The networked closed loop run through the design's CasADi rollout (shift-register delays, ZOH).
+
+The delays are exact: T = m h, the sensor-to-controller and controller-to-actuator lines are
+shift registers of m samples inside the loop state (``design.loop_layout``), and the actuator
+holds each applied input over one period (zero-order hold, RK4 over h in ``design.plant_step``).
+``simulate`` evaluates that loop either with CasADi's virtual machine (``backend="vm"``, the
+design's ``loop_rollout``) or as compiled C (``backend="compiled"``, ``simulation.compiled``).
+"""
 from __future__ import annotations
 
 import time
@@ -6,10 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ncskit.design.closed_loop import initial_loop_state, loop_rollout
+from ncskit.design.closed_loop import controller_layout, initial_loop_state, loop_layout, loop_rollout
 from ncskit.design.layout import diag_layout
 
-__all__ = ["Trajectory", "simulate", "tracking_metrics"]
+__all__ = ["Trajectory", "simulate", "simulate_scenario", "tracking_metrics", "BACKENDS"]
+
+BACKENDS = ("vm", "compiled")
 
 
 @dataclass(frozen=True)
@@ -18,7 +27,10 @@ class Trajectory:
 
     ``x_delayed_ref`` is x_d(t - T), the target of eq. (5); ``observer_error`` is
     ||xi(t_k) - xi_hat(t_k)|| = ||x(t_k - T) - xi_hat_k|| (NaN for the first m samples);
-    ``prediction_error`` is ||x(t_k + T) - x_p(t_k)|| (NaN for the last m samples).
+    ``prediction_error`` is ||x(t_k + T) - x_p(t_k)|| (NaN for the last m samples);
+    ``tracking_norm`` is ||x(t_k) - x_d(t_k - T)||.
+    ``ctrl`` (only with ``return_states=True``) holds the controller state before step k,
+    one row per sample (``design.controller_layout``).
     """
 
     design_hash: str
@@ -36,10 +48,15 @@ class Trajectory:
     disturbance: np.ndarray
     m: int
     wall_time: float
+    ctrl: np.ndarray | None = None
 
     @property
     def tracking_error(self) -> np.ndarray:
         return self.x[:, 0] - self.x_delayed_ref[:, 0]
+
+    @property
+    def tracking_norm(self) -> np.ndarray:
+        return np.linalg.norm(self.x - self.x_delayed_ref, axis=1)
 
     @property
     def observer_error(self) -> np.ndarray:
@@ -55,8 +72,25 @@ class Trajectory:
         out[: N - m] = np.linalg.norm(self.x[m:] - self.x_p[: N - m], axis=1)
         return out
 
+    @property
+    def xi(self) -> np.ndarray:
+        """xi(t_k) = x(t_k - T), with the plant at rest at x(0) before t = 0 (the loop's initial state)."""
+        m = self.m
+        return np.vstack([np.repeat(self.x[:1], m, axis=0), self.x[: self.t.size - m]]) if m else self.x.copy()
 
-def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturbance=None) -> Trajectory:
+
+def _rollout(design, N, backend, with_states=True):
+    if backend == "vm":
+        return loop_rollout(design, N)
+    if backend == "compiled":
+        from .compiled import compiled_rollout
+
+        return compiled_rollout(design, N, with_states=with_states)
+    raise ValueError(f"backend = {backend!r}: must be one of {BACKENDS}")
+
+
+def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturbance=None, *,
+             reference=None, return_states: bool = False, backend: str = "vm") -> Trajectory:
     """Run the networked loop of ``design`` from ``x0`` for ``t_final`` seconds.
 
     Parameters
@@ -68,6 +102,13 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         Plant and observer initial states (defaults from the scenario).
     disturbance : array, optional
         Samples d_k (held over each period); defaults to the scenario's profile.
+    reference : ReferenceSettings, optional
+        y_d(t); defaults to ``design.reference``.
+    return_states : bool
+        Also return the controller state before every step (``Trajectory.ctrl``), needed to
+        evaluate a certificate's Lyapunov function.
+    backend : {"vm", "compiled"}
+        CasADi virtual machine, or the same graph compiled to C (``simulation.compiled``).
     """
     h, T, n = design.timing.h, design.timing.T, design.n
     t_final = design.scenario.t_final if t_final is None else float(t_final)
@@ -75,7 +116,8 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         raise ValueError(f"t_final = {t_final!r}: must be a positive finite time")
     N = int(round(t_final / h))
     t = np.arange(N) * h
-    R = design.reference.vector(t, n)
+    reference = design.reference if reference is None else reference
+    R = reference.vector(t, n)
     D = design.scenario.disturbance_samples(t) if disturbance is None else np.asarray(disturbance, dtype=float)
     if D.shape != (N,):
         raise ValueError(f"disturbance has shape {D.shape}; need ({N},) samples for t_final = {t_final}")
@@ -83,10 +125,15 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         raise ValueError("disturbance: samples must be finite (no NaN or inf)")
     state0 = initial_loop_state(design, x0, xhat0)
     start = time.perf_counter()
-    _, G = loop_rollout(design, N)(state0, R, D[None, :])
+    S, G = _rollout(design, N, backend, return_states)(state0, R, D[None, :])
     wall = time.perf_counter() - start
     lay = diag_layout(n)
     G = G.T
+    ctrl = None
+    if return_states:
+        before = np.hstack([state0[:, None], S[:, :-1]]).T
+        ctrl = loop_layout(design).get(before, "ctrl")
+        assert ctrl.shape[1] == controller_layout(design).size
     return Trajectory(
         design_hash=design.hash,
         kind=design.predictor.kind,
@@ -99,11 +146,20 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         y_m=lay.get(G, "y_m")[:, 0],
         y_tilde=lay.get(G, "y_tilde")[:, 0],
         W_norm=lay.get(G, "W_norm")[:, 0],
-        x_delayed_ref=design.reference.vector(t - T, n)[:n].T,
+        x_delayed_ref=reference.vector(t - T, n)[:n].T,
         disturbance=D,
         m=design.timing.m,
         wall_time=wall,
+        ctrl=ctrl,
     )
+
+
+def simulate_scenario(design, scenario, *, return_states: bool = False, backend: str = "vm") -> Trajectory:
+    """``simulate`` on a ``simulation.scenario.Scenario`` (checked against the design first)."""
+    scenario.check(design)
+    return simulate(design, scenario.t_final, np.array(scenario.x0), np.array(scenario.xhat0),
+                    scenario.disturbance_samples(design), reference=scenario.reference,
+                    return_states=return_states, backend=backend)
 
 
 def tracking_metrics(traj: Trajectory, after: float = 10.0) -> dict:
