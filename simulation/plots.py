@@ -7,7 +7,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_comparison"]
+__all__ = ["plot_comparison", "plot_run", "plot_mc_envelope"]
 
 
 def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",)) -> list:
@@ -32,6 +32,10 @@ def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",
     for ax in axes:
         ax.grid(True, alpha=0.3)
     fig.tight_layout()
+    return _save(fig, out, stem, formats)
+
+
+def _save(fig, out, stem, formats):
     written = []
     for fmt in formats:
         path = out.claim(f"{stem}.{fmt}")
@@ -39,3 +43,86 @@ def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",
         written.append(path)
     plt.close(fig)
     return written
+
+
+def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf")) -> list:
+    """One run: y vs y_d(t-T), observer error (and its certified radius), ||W||, u, V(t) vs its bound.
+
+    Parameters
+    ----------
+    traj : Trajectory
+    out : OutputDir
+    stem : str
+        File name stem; one file per format.
+    validation : Validation, optional
+        Adds the certified radii and the Lyapunov panel (V(t) against the comparison bound,
+        violations marked in red).
+    """
+    fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
+    axes[0].plot(traj.t, traj.x_delayed_ref[:, 0], "k--", lw=1.2, label="$y_d(t-T)$")
+    axes[0].plot(traj.t, np.clip(traj.x[:, 0], -2, 2), lw=0.9, label="y")
+    axes[0].set_ylabel("y (clipped to ±2)")
+    axes[0].legend(fontsize=8)
+    axes[1].semilogy(traj.t, traj.observer_error + 1e-12, lw=0.8, label=r"$\|x(t-T)-\hat\xi(t)\|$")
+    axes[1].semilogy(traj.t, traj.tracking_norm + 1e-12, lw=0.8, label=r"$\|x(t)-x_d(t-T)\|$")
+    if validation is not None:
+        for name, style in (("observer", "C0"), ("tracking", "C1")):
+            r = validation.radii[name].radius
+            if np.isfinite(r):
+                axes[1].axhline(r, color=style, ls=":", lw=1.2, label=f"certified {name} radius")
+    axes[1].set_ylabel("errors")
+    axes[1].legend(fontsize=7)
+    axes[2].plot(traj.t, traj.W_norm, lw=0.9)
+    axes[2].set_ylabel(r"$\|\hat W\|$")
+    axes[3].plot(traj.t, traj.u, lw=0.6, label="u (controller)")
+    axes[3].plot(traj.t, traj.u_applied, lw=0.6, alpha=0.7, label="u(t-T) (applied)")
+    axes[3].set_ylabel("u")
+    axes[3].legend(fontsize=8)
+    lyap = None if validation is None else validation.lyapunov
+    if lyap is not None and lyap.applicable:
+        axes[4].semilogy(lyap.t, np.maximum(lyap.V, 1e-16), lw=0.9, label="V(t)")
+        axes[4].semilogy(lyap.t, np.maximum(lyap.bound, 1e-16), "k--", lw=1.0,
+                         label=r"bound: $\dot W=-\alpha W+\beta$, $W(t_0)=V(t_0)$")
+        if lyap.step_violations:
+            tv = np.array([v[0] for v in lyap.step_violations])
+            idx = np.searchsorted(lyap.t, tv)
+            idx = np.clip(idx, 0, lyap.t.size - 1)
+            axes[4].plot(tv, np.maximum(lyap.V[idx], 1e-16), "r.", ms=2,
+                         label=f"{len(lyap.step_violations)} per-sample violations")
+        axes[4].legend(fontsize=7)
+    else:
+        reason = "no certificate" if lyap is None else lyap.reason
+        axes[4].text(0.5, 0.5, f"V(t) not checked: {reason}", ha="center", va="center", transform=axes[4].transAxes,
+                     fontsize=8)
+    axes[4].set_ylabel("V(t)")
+    axes[4].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, out, stem, formats)
+
+
+def plot_mc_envelope(mc, out, radii=None, stem: str = "mc_envelope", formats=("png", "pdf")) -> list:
+    """Monte Carlo envelopes (max and median over runs) of the three errors against the certified tube.
+
+    ``radii`` maps observer/prediction/tracking to the certified radius (the tube half-width in
+    error coordinates); inf or missing radii are not drawn.
+    """
+    names = ("observer", "prediction", "tracking")
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    for ax, name in zip(axes, names):
+        env = mc.envelopes[name]
+        with np.errstate(all="ignore"):
+            med = np.nanmedian(env, axis=0) if env.size else env
+        ax.fill_between(mc.t, 1e-12, np.clip(mc.envelope(name), 1e-12, 1e6), alpha=0.3,
+                        label=f"max over {mc.runs} runs")
+        ax.semilogy(mc.t, np.clip(med, 1e-12, 1e6), lw=0.9, label="median")
+        r = None if radii is None else radii.get(name)
+        if r is not None and np.isfinite(r):
+            ax.axhline(r, color="r", ls="--", lw=1.2, label=f"certified radius {r:.3g}")
+        ax.set_ylabel(f"{name} error")
+        ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return _save(fig, out, stem, formats)

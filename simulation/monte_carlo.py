@@ -1,0 +1,235 @@
+"""Monte Carlo over initial states and disturbances, through CasADi ``map`` with threads.
+
+Each run r draws its plant initial state uniformly from the certified initial ball
+``||x0 - x0_design|| <= scenario.initial_radius`` and its disturbance from the given profile
+(default: the bounded band-limited random multisine with ``|d| <= b_d``) with its own seed
+``SeedSequence(seed).spawn(runs)[r]``, so the whole ensemble is reproducible from ``seed``.
+
+Work is done by ``rollout_function(design, K).map(B, "thread", threads)``: B runs advance K
+samples per call, in parallel on ``threads`` native threads (the compiled C by default, see
+``simulation.compiled``). A tqdm bar counts runs. Memory stays bounded: per batch the three
+certified error norms are computed at full resolution and kept only as their maximum over
+windows of ``stride`` samples (an envelope that never under-reports an error).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ncskit.design.closed_loop import initial_loop_state
+from ncskit.design.layout import diag_layout
+
+from .scenario import Disturbance, sample_initial_states
+from .validation import RADII, check_radius
+
+__all__ = ["MonteCarloResult", "monte_carlo", "validate_monte_carlo", "MonteCarloRadius"]
+
+
+@dataclass(frozen=True)
+class MonteCarloResult:
+    """Windowed error envelopes of every run.
+
+    ``t[w]`` is the start time of window w (``stride`` samples). ``envelopes[name][r, w]`` is the
+    maximum of error ``name`` (observer, prediction, tracking) of run r over window w (NaN where
+    the error is undefined, inf once the run diverged).
+    """
+
+    design_hash: str
+    t: np.ndarray
+    stride: int
+    h: float
+    x0: np.ndarray
+    seeds: np.ndarray
+    envelopes: dict
+    diverged: np.ndarray
+    wall_time: float
+    threads: int
+    backend: str
+    disturbance: dict
+
+    @property
+    def runs(self) -> int:
+        return int(self.x0.shape[0])
+
+    def envelope(self, name: str) -> np.ndarray:
+        """max over runs of the window maxima (the ensemble envelope of error ``name``)."""
+        env = self.envelopes[name]
+        out = np.full(env.shape[1], np.nan)
+        ok = ~np.all(np.isnan(env), axis=0)
+        out[ok] = np.nanmax(env[:, ok], axis=0)
+        return out
+
+
+def _run_function(design, K, backend):
+    from .compiled import compile_function, rollout_function
+
+    fun = rollout_function(design, K, with_states=False)
+    if backend == "compiled":
+        return compile_function(fun, design.hash)
+    if backend == "vm":
+        return fun
+    raise ValueError(f"backend = {backend!r}: must be 'compiled' or 'vm'")
+
+
+def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, disturbance: Disturbance | None = None,
+                x0_radius: float | None = None, threads: int = 2, batch: int = 50, chunk: int = 1000, stride: int = 10,
+                progress: bool = True, backend: str = "compiled") -> MonteCarloResult:
+    """Simulate ``runs`` trajectories with random initial states and disturbances.
+
+    Parameters
+    ----------
+    design : Design
+    runs : int
+    t_final : float, optional
+        Horizon (default ``design.scenario.t_final``).
+    seed : int
+        Seed of the initial states and of every run's disturbance.
+    disturbance : Disturbance, optional
+        Profile (its random draws use each run's seed); default random band-limited, amplitude b_d,
+        cut-off 5 rad/s.
+    x0_radius : float, optional
+        Radius of the initial ball (default ``design.scenario.initial_radius``).
+    threads : int
+        Native threads of CasADi's ``map(..., "thread", threads)``.
+    batch : int
+        Runs per mapped call.
+    chunk : int
+        Samples per call (a multiple of ``stride``).
+    stride : int
+        Window length of the stored envelopes, in samples.
+    progress : bool
+        tqdm bar on stderr.
+    backend : {"compiled", "vm"}
+    """
+    if int(runs) != runs or runs < 1:
+        raise ValueError(f"runs = {runs!r}: need an integer >= 1")
+    if chunk % stride:
+        raise ValueError(f"chunk = {chunk} must be a multiple of stride = {stride}")
+    runs = int(runs)
+    h, T, n, m = design.timing.h, design.timing.T, design.n, design.timing.m
+    t_final = design.scenario.t_final if t_final is None else float(t_final)
+    N = int(round(t_final / h))
+    t = np.arange(N) * h
+    disturbance = Disturbance("random", design.plant.b_d, 5.0) if disturbance is None else disturbance
+    if disturbance.amplitude > design.plant.b_d * (1 + 1e-12):
+        raise ValueError(f"monte_carlo: disturbance amplitude {disturbance.amplitude:g} exceeds b_d = {design.plant.b_d:g}")
+    children = np.random.SeedSequence(seed).spawn(runs + 1)
+    x0s = sample_initial_states(design, runs, x0_radius, seed=int(children[0].generate_state(1)[0]))
+    seeds = np.array([int(c.generate_state(1)[0]) for c in children[1:]], dtype=np.int64)
+    K = min(chunk, -(-N // stride) * stride)
+    total = -(-N // K) * K
+    R = np.zeros((n + 1, total))
+    R[:, :N] = design.reference.vector(t, n)
+    xd = design.reference.vector(t - T, n)[:n].T  # (N, n)
+    lay = diag_layout(n)
+    sx, si, sp = lay.slice("x"), lay.slice("xi_hat"), lay.slice("x_p")
+    W = -(-N // stride)
+    env = {name: np.full((runs, W), np.nan) for name in RADII}
+    diverged = np.zeros(runs, dtype=bool)
+    base = _run_function(design, K, backend)
+    mapped = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=runs, desc=f"monte carlo ({threads} threads)", unit="run", file=sys.stderr)
+    start = time.perf_counter()
+    for b0 in range(0, runs, batch):
+        B = min(batch, runs - b0)
+        if B not in mapped:
+            mapped[B] = base.map(B, "thread", threads)
+        F = mapped[B]
+        S = np.column_stack([initial_loop_state(design, x0s[b0 + j]) for j in range(B)])
+        D = np.zeros((B, total))
+        for j in range(B):
+            D[j, :N] = disturbance.samples(t, int(seeds[b0 + j]))
+        X = np.empty((B, total, n))
+        XI = np.empty((B, total, n))
+        XP = np.empty((B, total, n))
+        for k in range(0, total, K):
+            S_next, G = F(S, R[:, k:k + K], D[:, k:k + K].reshape(1, B * K))
+            G = G.full().reshape(-1, B, K)
+            X[:, k:k + K] = G[sx].transpose(1, 2, 0)
+            XI[:, k:k + K] = G[si].transpose(1, 2, 0)
+            XP[:, k:k + K] = G[sp].transpose(1, 2, 0)
+            S = S_next
+            if bar is not None:
+                bar.update(B * K / total)
+        X, XI, XP = X[:, :N], XI[:, :N], XP[:, :N]
+        bad = ~np.all(np.isfinite(X), axis=(1, 2))
+        diverged[b0:b0 + B] = bad
+        obs = np.full((B, N), np.nan)
+        obs[:, m:] = np.linalg.norm(X[:, : N - m] - XI[:, m:], axis=2)
+        pred = np.full((B, N), np.nan)
+        pred[:, : N - m] = np.linalg.norm(X[:, m:] - XP[:, : N - m], axis=2)
+        track = np.linalg.norm(X - xd[None], axis=2)
+        for name, e in (("observer", obs), ("prediction", pred), ("tracking", track)):
+            e = np.where(np.isnan(e), np.nan, np.where(np.isfinite(e), e, np.inf))
+            env[name][b0:b0 + B] = _window_max(e, stride, W)
+    wall = time.perf_counter() - start
+    if bar is not None:
+        bar.close()
+    return MonteCarloResult(design_hash=design.hash, t=np.arange(W) * stride * h, stride=stride, h=h, x0=x0s,
+                            seeds=seeds, envelopes=env, diverged=diverged, wall_time=wall, threads=threads,
+                            backend=backend, disturbance=disturbance.to_dict())
+
+
+def _window_max(e: np.ndarray, stride: int, W: int) -> np.ndarray:
+    B, N = e.shape
+    pad = np.full((B, W * stride), np.nan)
+    pad[:, :N] = e
+    blocks = pad.reshape(B, W, stride)
+    out = np.full((B, W), np.nan)
+    ok = ~np.all(np.isnan(blocks), axis=2)
+    with np.errstate(invalid="ignore"):
+        out[ok] = np.nanmax(blocks[ok], axis=1)
+    return out
+
+
+@dataclass(frozen=True)
+class MonteCarloRadius:
+    """One certified radius over the ensemble."""
+
+    name: str
+    radius: float
+    runs: int
+    runs_violating: int
+    worst_entry_time: float | None
+    worst_ultimate_bound: float
+    conservatism: float
+
+    def line(self) -> str:
+        ratio = "n/a (radius inf)" if not math.isfinite(self.radius) else f"{self.conservatism:.4g}"
+        entry = "never (some run)" if self.worst_entry_time is None else f"{self.worst_entry_time:.4g} s"
+        verdict = ("vacuous" if not math.isfinite(self.radius) else
+                   ("holds on every run" if self.runs_violating == 0 else f"VIOLATED on {self.runs_violating} runs"))
+        return (f"{self.name:10s} radius {self.radius:.4g}, worst empirical ultimate bound over {self.runs} runs "
+                f"{self.worst_ultimate_bound:.4g}, conservatism ratio certified/empirical = {ratio}, latest entry "
+                f"{entry}: {verdict}")
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def validate_monte_carlo(mc: MonteCarloResult, certificate, t_ultimate: float | None = None) -> dict:
+    """Per certified radius: runs that never enter or leave the ball, worst bound, conservatism.
+
+    Uses the windowed envelopes (entry times at window resolution ``stride * h``).
+    """
+    if certificate.design_hash != mc.design_hash:
+        raise ValueError("validate_monte_carlo: certificate is for another design (hash differs)")
+    out = {}
+    for name in RADII:
+        r = float(certificate.radii[name])
+        checks = [check_radius(name, mc.t, mc.envelopes[name][i], r, t_ultimate) for i in range(mc.runs)]
+        worst = max(c.ultimate_bound for c in checks)
+        entries = [c.entry_time for c in checks]
+        latest = None if any(e is None for e in entries) else max(entries)
+        ratio = math.inf if (not math.isfinite(r) or worst == 0) else r / worst
+        out[name] = MonteCarloRadius(name=name, radius=r, runs=mc.runs, runs_violating=sum(c.violated for c in checks),
+                                     worst_entry_time=latest, worst_ultimate_bound=worst, conservatism=ratio)
+    return out
