@@ -218,10 +218,13 @@ class MonteCarloRadius:
 def validate_monte_carlo(mc: MonteCarloResult, certificate, t_ultimate: float | None = None) -> dict:
     """Per certified radius: runs that never enter or leave the ball, worst bound, conservatism.
 
-    Uses the windowed envelopes (entry times at window resolution ``stride * h``).
+    Uses the windowed envelopes (entry times at window resolution ``stride * h``). The empirical
+    ultimate bound is taken over windows starting at ``t_ultimate`` (default half the horizon).
     """
     if certificate.design_hash != mc.design_hash:
         raise ValueError("validate_monte_carlo: certificate is for another design (hash differs)")
+    if t_ultimate is None:
+        t_ultimate = mc.t.size * mc.stride * mc.h / 2  # half the horizon, as for single runs
     out = {}
     for name in RADII:
         r = float(certificate.radii[name])

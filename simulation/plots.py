@@ -112,8 +112,11 @@ def plot_mc_envelope(mc, out, radii=None, stem: str = "mc_envelope", formats=("p
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     for ax, name in zip(axes, names):
         env = mc.envelopes[name]
-        with np.errstate(all="ignore"):
-            med = np.nanmedian(env, axis=0) if env.size else env
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows (undefined errors)
+            med = np.nanmedian(env, axis=0)
         ax.fill_between(mc.t, 1e-12, np.clip(mc.envelope(name), 1e-12, 1e6), alpha=0.3,
                         label=f"max over {mc.runs} runs")
         ax.semilogy(mc.t, np.clip(med, 1e-12, 1e6), lw=0.9, label="median")
