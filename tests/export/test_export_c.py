@@ -337,7 +337,7 @@ def test_certificate_computed_when_certify_exists(design, monkeypatch):
 
 
 @pytest.mark.slow
-def test_real_certificate_if_available(design):
+def test_real_certificate_if_available(design, tmp_path):
     """With the verification layer's certify (issue 3) in place, its certificate goes into the digest."""
     certify, _ = codegen._verification_api()
     if certify is None:
@@ -346,6 +346,16 @@ def test_real_certificate_if_available(design):
     dg = codegen.certificate_digest(design, cert)
     assert dg.design_hash == design.hash and dg.passed == bool(cert.passed)
     assert set(("observer", "prediction", "tracking")) <= set(dg.radii)
+    path = tmp_path / "cert.json"
+    path.write_text(cert.to_json())
+    assert codegen.certificate_digest(design, path).radii == dg.radii  # --certificate FILE, parsed by verification
+    other = design.with_(controller={"k": 11.0})
+    with pytest.raises(ValueError):
+        codegen.certificate_digest(other, path)
+    res = export_c(design, tmp_path / "c", certificate=cert)
+    h = (tmp_path / "c" / "ncs_controller.h").read_text()
+    assert re.search(r"#define NCS_CERT_PRESENT\s+1", h)
+    assert re.search(rf"#define NCS_CERT_PASSED\s+{int(bool(cert.passed))}", h) and res.digest.present
 
 
 def test_refuses_to_overwrite_user_files(tmp_path, design):
