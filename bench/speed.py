@@ -1,0 +1,258 @@
+"""Speed benchmark (not a test): the same 20 s pendulum loop three ways, ratios in one run.
+
+(a) the package: ``simulate(design, backend="compiled")``, the design's ``loop_step`` mapaccum as
+    gcc-compiled C (library cached by design hash; compile time reported separately), and the
+    CasADi VM (``backend="vm"``) for reference;
+(b) a plain numpy loop of exactly the same discrete-time equations (design/closed_loop.py
+    docstring), one Python iteration per sample, RBF evaluations vectorised over the nodes; its
+    trajectory is compared with the package's to show that it is the same computation;
+(c) the peer: JiTCDDE (a DDE integrator that compiles the right-hand side to C) on the
+    pendulum with the transport delay as a true DDE. JiTCDDE integrates continuous-time DDEs;
+    it cannot run the sampled NN observer/rollout controller, so the peer loop is the plant with
+    the delayed-state feedback law u(t) = kappa(x(t - 2T), t - T), applied through the delay T
+    (true f and g, no saturation), outputs every h. With the package's lambda = k = 10 this
+    uncompensated loop diverges (DESIGN 7), so the peer uses lambda = k = 5, where it tracks within
+    0.02. It is the lighter workload (no observer, no 2T rollout); see bench/RESULTS.md.
+
+Then a Monte Carlo of ``--mc`` runs (default 1000) of the 20 s benchmark with CasADi map on 2
+threads. Prints one line per figure and ``--record`` appends the section to bench/RESULTS.md.
+
+Usage: ``.venv/bin/python bench/speed.py [--mc 1000] [--numpy-seconds 20] [--record]``
+"""
+from __future__ import annotations
+
+import argparse
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ncskit.design import pendulum_design
+from ncskit.simulation.networked import simulate
+
+
+def numpy_loop(design, t_final: float):
+    """The networked loop of ``design`` (rollout predictor, learn f only, box projection) in numpy.
+
+    Returns the plant states x_k (N, n) and the controls u_k (N,).
+    """
+    assert design.predictor.kind == "rollout" and design.adaptation.learn == "f_only"
+    assert design.adaptation.projection == "box"
+    n, h, m = design.n, design.timing.h, design.timing.m
+    q = design.timing.rk4_substeps
+    g = design.gains
+    A_s, L = np.asarray(g.A_s, float), np.asarray(g.L, float).ravel()
+    A_N, B_N, C_N = np.asarray(g.A_N, float), np.asarray(g.B_N, float), np.asarray(g.C_N, float).ravel()
+    centers, widths = design.basis.centers, design.basis.widths
+    inv2w2 = 0.5 / widths**2
+    ad, ctl, plant = design.adaptation, design.controller, design.plant
+    g_c, gamma, sigma, rad = ad.g_c, ad.gamma, ad.sigma, ad.radius
+    W0 = design.prior.copy()
+    lam, k_gain, g_lo, Lam = np.asarray(ctl.lam, float), ctl.k, ctl.g_lo, ctl.Lambda
+    u_max = plant.u_max
+    g_d = float(plant.g_d_function()(np.zeros(n)))  # constant for the pendulum
+    pr = plant.params
+    ga, mc, mp, l = pr["g_a"], pr["m_c"], pr["m"], pr["l"]
+    steps = design.predictor.substeps
+    r = 2 * m // steps
+
+    def phi(x):
+        z = x - centers
+        return np.exp(-(z * z) @ inv2w2)
+
+    def nn_rhs(x, v, W):
+        out = A_s @ x
+        out[-1] += g_c * v + W @ phi(x)
+        return out
+
+    def rk4(f, x, dt, nsteps):
+        hh = dt / nsteps
+        for _ in range(nsteps):
+            k1 = f(x)
+            k2 = f(x + hh / 2 * k1)
+            k3 = f(x + hh / 2 * k2)
+            k4 = f(x + hh * k3)
+            x = x + hh / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    def plant_rhs(x, u, d):
+        c, s = np.cos(x[0]), np.sin(x[0])
+        S = l * (4.0 / 3.0 - mp * c * c / (mc + mp))
+        f = (ga * s - mp * l * x[1] ** 2 * c * s / (mc + mp)) / S
+        gg = (c / (mc + mp)) / S
+        return np.array([x[1], f + gg * u + d])
+
+    N = int(round(t_final / h))
+    t = np.arange(N) * h
+    R = design.reference.vector(t, n)
+    D = design.scenario.disturbance_samples(t)
+    x = design.x0.copy()
+    xi = design.xhat0.copy()
+    zeta = np.zeros((n - 1, W0.size))
+    W = W0.copy()
+    ubuf = np.zeros(2 * m)
+    yline = np.full(m, x[0])
+    uline = np.zeros(m)
+    X = np.empty((N, n))
+    U = np.empty(N)
+    for k in range(N):
+        X[k] = x
+        y_m = yline[m - 1]
+        y_t = y_m - xi[0]
+        # predictor: rollout over the 2m stored inputs, oldest first
+        u_chrono = ubuf[::-1]
+        z = xi
+        for j in range(steps):
+            u_bar = u_chrono[j * r:(j + 1) * r].sum() / r
+            z = rk4(lambda s, u_bar=u_bar: nn_rhs(s, u_bar, W), z, r * h, q)
+        x_p = z
+        # control law
+        e_c = x_p - R[:n, k]
+        s = Lam @ e_c
+        g_clip = min(max(g_c, g_lo), g_d)
+        f_hat = W @ phi(x_p) + A_s[-1] @ x_p
+        shaping = lam @ e_c[1:]
+        u = min(max((-f_hat + R[n, k] - shaping - k_gain * s) / g_clip, -u_max), u_max)
+        v = ubuf[2 * m - 1]
+        # observer, filter, adaptation
+        xi_next = rk4(lambda s_: nn_rhs(s_, v, W), xi, h, q) + h * L * y_t
+        psi = phi(xi)
+        psi_f = C_N @ zeta
+        zeta = zeta + h * (A_N @ zeta + np.outer(B_N, psi))
+        W = np.clip(W + h * gamma * (psi_f * y_t - sigma * (W - W0)), W0 - rad, W0 + rad)
+        xi = xi_next
+        ubuf = np.concatenate([[u], ubuf[:-1]])
+        # network and plant
+        u_app = uline[m - 1]
+        U[k] = u
+        x = rk4(lambda s_: plant_rhs(s_, u_app, D[k]), x, h, q)
+        yline = np.concatenate([[X[k, 0]], yline[:-1]])
+        uline = np.concatenate([[u], uline[:-1]])
+    return X, U
+
+
+def jitcdde_peer(design, t_final: float, dt_out: float):
+    """The pendulum with delayed-state feedback as a DDE in JiTCDDE; returns (compile s, run s, x)."""
+    import symengine as se
+    from jitcdde import jitcdde, t as jt, y as jy
+
+    T = design.timing.T
+    pr = design.plant.params
+    ga, mc, mp, l = pr["g_a"], pr["m_c"], pr["m"], pr["l"]
+    lam, k_gain = 5.0, 5.0  # lambda = k = 10 diverges without delay compensation
+    A, w = design.reference.amplitude, design.reference.omega
+    da, dw = design.scenario.d_amplitude, design.scenario.d_omega
+
+    def f_g(x1, x2):
+        S = l * (se.Rational(4, 3) - mp * se.cos(x1) ** 2 / (mc + mp))
+        f = (ga * se.sin(x1) - mp * l * x2**2 * se.cos(x1) * se.sin(x1) / (mc + mp)) / S
+        return f, (se.cos(x1) / (mc + mp)) / S
+
+    tau = jt - T  # the controller's time for the input applied at t
+    xi1, xi2 = jy(0, jt - 2 * T), jy(1, jt - 2 * T)  # the measurement that controller used
+    yd, yd1, yd2 = A * se.sin(w * tau), A * w * se.cos(w * tau), -A * w**2 * se.sin(w * tau)
+    fx, gx = f_g(xi1, xi2)
+    e1, e2 = xi1 - yd, xi2 - yd1
+    s = lam * e1 + e2
+    u_delayed = (-fx + yd2 - lam * e2 - k_gain * s) / gx
+    f_now, g_now = f_g(jy(0), jy(1))
+    rhs = [jy(1), f_now + g_now * u_delayed + da * se.sin(dw * jt)]
+    dde = jitcdde(rhs, verbose=False)
+    x0 = design.x0
+    dde.constant_past(list(x0), time=0.0)
+    dde.set_integration_parameters(atol=1e-8, rtol=1e-8)
+    start = time.perf_counter()
+    dde.compile_C(simplify=False, do_cse=False, verbose=False)
+    comp = time.perf_counter() - start
+    start = time.perf_counter()
+    dde.step_on_discontinuities()  # constant past: kinks at t = 0, 2T, 4T, ...
+    times = np.arange(dt_out, t_final + 1e-12, dt_out)
+    import warnings
+
+    with warnings.catch_warnings():  # samples inside the first (discontinuity) step are interpolated
+        warnings.simplefilter("ignore", UserWarning)
+        X = np.array([dde.integrate(tt) for tt in times])
+    run = time.perf_counter() - start
+    return comp, run, X
+
+
+def _machine() -> str:
+    try:
+        lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        keep = [ln for ln in lscpu.splitlines() if ln.split(":")[0].strip() in
+                ("Architecture", "CPU(s)", "Model name", "Thread(s) per core", "CPU MHz", "L2 cache", "L3 cache")]
+    except OSError:
+        keep = ["lscpu unavailable"]
+    import casadi
+
+    load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"]
+    return "\n".join(["    " + " ".join(k.split()) for k in keep] +
+                     [f"    python {platform.python_version()}, casadi {casadi.__version__}, numpy {np.__version__}",
+                      f"    load average at start (1/5/15 min, CPU shared with other agents): {' '.join(load)}"])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--t-final", type=float, default=20.0)
+    ap.add_argument("--numpy-seconds", type=float, default=20.0, help="horizon of the numpy loop (scaled to t-final)")
+    ap.add_argument("--mc", type=int, default=1000, help="Monte Carlo runs (0 skips)")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--record", action="store_true", help="append the figures to bench/RESULTS.md")
+    args = ap.parse_args(argv)
+    design = pendulum_design()
+    tf = args.t_final
+    lines = [f"Machine:\n{_machine()}", f"Loop: pendulum benchmark, {tf:g} s, h = 1 ms ({int(tf / 1e-3)} samples), "
+             f"T = 50 ms, predictor {design.predictor.kind} ({design.predictor.substeps} sub-steps)"]
+
+    def say(msg):
+        print(msg, flush=True)
+        lines.append(msg)
+
+    print(lines[0], flush=True)
+    t0 = time.perf_counter()
+    simulate(design, 0.1, backend="compiled")  # compiles (or loads) the library for this design
+    say(f"compiled backend: compile-or-load {time.perf_counter() - t0:.2f} s (gcc, cached by design hash)")
+    pkg = min(simulate(design, tf, backend="compiled").wall_time for _ in range(3))
+    say(f"(a) package, compiled mapaccum: {pkg:.3f} s (best of 3)")
+    vm = simulate(design, tf).wall_time
+    say(f"    package, CasADi VM mapaccum: {vm:.3f} s")
+    ref = simulate(design, min(args.numpy_seconds, tf))
+    t0 = time.perf_counter()
+    X, U = numpy_loop(design, min(args.numpy_seconds, tf))
+    np_time = (time.perf_counter() - t0) * tf / min(args.numpy_seconds, tf)
+    diff = float(np.max(np.abs(X - ref.x)))
+    scaled = "" if args.numpy_seconds >= tf else f" (measured over {args.numpy_seconds:g} s, scaled)"
+    say(f"(b) numpy loop: {np_time:.2f} s{scaled}; max |x_numpy - x_package| = {diff:.2e} (same equations)")
+    try:
+        comp, run, Xj = jitcdde_peer(design, tf, design.timing.h)
+        say(f"(c) JiTCDDE peer (delayed-state feedback DDE, atol=rtol=1e-8, output every 1 ms): {run:.3f} s "
+            f"(+ {comp:.1f} s C compile); final |x1| = {abs(Xj[-1, 0]):.3g}")
+    except ImportError as exc:
+        run = float("nan")
+        say(f"(c) JiTCDDE not installed ({exc}); pip install 'ncskit[bench]'")
+    say(f"ratios: numpy / package = {np_time / pkg:.1f}x (target >= 200x: {'met' if np_time / pkg >= 200 else 'MISSED'}); "
+        f"JiTCDDE / package = {run / pkg:.2f}x (target > 1: {'met' if run / pkg > 1 else 'MISSED'}); "
+        f"VM / compiled = {vm / pkg:.1f}x")
+    if args.mc:
+        from ncskit.simulation.monte_carlo import monte_carlo
+
+        monte_carlo(design, 2, t_final=tf, threads=args.threads, progress=False)  # compile/load outside the timing
+        mc = monte_carlo(design, args.mc, t_final=tf, threads=args.threads)
+        say(f"Monte Carlo: {mc.runs} runs x {tf:g} s in {mc.wall_time:.1f} s on {args.threads} threads "
+            f"({mc.wall_time / mc.runs * 1e3:.0f} ms per run, {int(mc.diverged.sum())} diverged; target < 30 s: "
+            f"{'met' if mc.wall_time < 30 else 'MISSED'})")
+    if args.record:
+        path = Path(__file__).with_name("RESULTS.md")
+        stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+        block = "\n".join(["", f"### bench/speed.py run, {stamp}", "", "```", *lines, "```", ""])
+        with path.open("a") as fh:
+            fh.write(block)
+        print(f"appended to {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
