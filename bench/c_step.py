@@ -140,7 +140,13 @@ def _run(cmd, **kw):
 
 
 def machine() -> dict:
-    """CPU model, core count, flags of interest and compiler version."""
+    """The machine the figures belong to.
+
+    Returns
+    -------
+    dict
+        CPU model, CPU count, caches, SIMD flags (from ``lscpu``), gcc and CasADi versions.
+    """
     info = {"python": platform.python_version()}
     lscpu = _run(["lscpu"]) if shutil.which("lscpu") else ""
     for key in ("Model name", "CPU(s)", "Thread(s) per core", "L1d cache", "L2 cache", "Hypervisor vendor"):
@@ -158,6 +164,24 @@ def machine() -> dict:
 
 
 def bench_case(label, design, calls, repeats, cflags, controller_cflags, work: Path) -> dict:
+    """Export ``design``, build the timing driver and time ``calls`` ``ncs_step`` calls.
+
+    Parameters
+    ----------
+    label : str
+    design : Design
+    calls, repeats : int
+        Calls per timed run; the minimum over ``repeats`` runs is reported.
+    cflags, controller_cflags : list of str
+        Flags for every source, and extra flags for controller.c only.
+    work : Path
+        Scratch directory.
+
+    Returns
+    -------
+    dict
+        ``time_per_step_s`` and the step's operation counts (``codegen.operation_counts``).
+    """
     from ncskit.design.codegen import export_c
 
     out = work / label.replace(" ", "_")
@@ -179,6 +203,7 @@ def bench_case(label, design, calls, repeats, cflags, controller_cflags, work: P
 
 
 def main(argv=None) -> int:
+    """Run the benchmark (see the module docstring); returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=100_000)
     ap.add_argument("--repeats", type=int, default=3)

@@ -200,7 +200,13 @@ def certificate_digest(design, certificate=None, compute: bool = True) -> Certif
         if not compute or certify is None:
             return CertificateDigest(False, source="ncskit.verification.certify not available"
                                      if compute else "certification skipped")
-        certificate = certify(design)
+        try:
+            certificate = certify(design)
+        except ValueError:
+            raise
+        except Exception as exc:  # a solver failure: say what to do instead of a traceback
+            raise ValueError(f"ncskit.verification.certify failed ({type(exc).__name__}: {exc}); pass a certificate "
+                             "file (--certificate FILE) or export without one (--no-certify)") from exc
         source = "computed by ncskit.verification.certify at export"
     elif isinstance(certificate, (str, Path)):
         path = Path(certificate)
@@ -230,7 +236,20 @@ def certificate_digest(design, certificate=None, compute: bool = True) -> Certif
 # --------------------------------------------------------------------------------------------------------------
 # CasADi functions
 def generated_controller_function(design, cse: bool = True) -> ca.Function:
-    """``controller_step(design)`` as the SX Function that is code-generated (CSE applied when ``cse``)."""
+    """The SX Function that ``export_c`` code-generates.
+
+    Parameters
+    ----------
+    design : Design
+    cse : bool
+        Apply CasADi's common-subexpression elimination (merges identical nodes; no value changes).
+
+    Returns
+    -------
+    casadi.Function
+        ``ncs_controller_step(y_m, ref, valid, state) -> (u, state_next, aux)``, the graph of
+        ``controller_step(design)``.
+    """
     f = controller_step(design)
     if not cse:
         return f
@@ -555,6 +574,23 @@ def _readme(design, real, digest, sizes) -> str:
                           precision_text=precision_text, **sizes)
 
 
+def _example_notes(design) -> list[str]:
+    """Where the example's C reference/disturbance generators differ from the design's (they are sines only)."""
+    notes = []
+    n = design.n
+    t = np.linspace(0.0, 7.0, 15)
+    ref = design.reference
+    mine = np.array([[ref.amplitude * ref.omega**k * math.sin(ref.omega * tk + k * np.pi / 2) for tk in t]
+                     for k in range(n + 1)])
+    mine[0] += ref.offset
+    if not np.allclose(mine, design.reference.vector(t, n), rtol=1e-12, atol=1e-12):
+        notes.append("main.c generates y_d = offset + A sin(omega t); this design's reference differs, so the "
+                     "example's trajectory is not the design's scenario (the controller is unaffected)")
+    if design.scenario.disturbance not in ("sine", "none"):
+        notes.append(f"main.c has no generator for disturbance {design.scenario.disturbance!r}; the example uses d = 0")
+    return notes
+
+
 @dataclass(frozen=True)
 class ExportResult:
     """What ``export_c`` wrote.
@@ -569,6 +605,8 @@ class ExportResult:
         "double" or "float".
     operations : dict
         ``operation_counts`` of the generated controller function.
+    notes : list of str
+        Limits of the example (main.c) for this design, also written to README.md.
     """
 
     directory: Path
@@ -576,6 +614,7 @@ class ExportResult:
     digest: CertificateDigest
     real: str
     operations: dict
+    notes: list = field(default_factory=list)
 
 
 def export_c(design, out, *, certificate=None, real: str = "double", force: bool = False,
@@ -638,10 +677,12 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
         texts[name] = _fill((_TEMPLATE_DIR / name).read_text(), values)
     texts["Makefile"] = _MAKEFILE.format(hash12=design.hash[:12])
     texts["CMakeLists.txt"] = _CMAKE.format(hash12=design.hash[:12])
-    texts["README.md"] = _readme(design, real, digest, sizes)
+    notes = _example_notes(design)
+    texts["README.md"] = _readme(design, real, digest, sizes) + "".join(
+        f"\n## Note\n\n{note}.\n" for note in notes)
     assert set(texts) == set(EXPORT_FILES)
     # Claim every name before writing anything, so that a refusal leaves the directory's files as they were.
     files = {name: outdir.claim(name) for name in EXPORT_FILES}
     for name, path in files.items():
         path.write_text(texts[name])
-    return ExportResult(outdir.path, files, digest, real, operation_counts(fun))
+    return ExportResult(outdir.path, files, digest, real, operation_counts(fun), notes)

@@ -38,6 +38,8 @@ def run(args) -> int:
               f"({dg.source})")
     else:
         print(f"  certificate: none, {dg.source}; the header says NCS_CERT_PRESENT 0")
+    for note in result.notes:
+        print(f"  note: {note}")
     print(f"  wrote {len(result.files)} files to {result.directory}: " + ", ".join(result.files))
     print(f"  build: make -C {result.directory}   (or cmake -S {result.directory} -B {result.directory}/build)")
     return 0

@@ -335,6 +335,13 @@ def test_certificate_computed_when_certify_exists(design, monkeypatch):
     monkeypatch.setattr(codegen, "_verification_api", lambda: (None, None))
     assert not codegen.certificate_digest(design, None).present
 
+    def broken_certify(d, assumptions=None):
+        raise RuntimeError("solver failed")
+
+    monkeypatch.setattr(codegen, "_verification_api", lambda: (broken_certify, None))
+    with pytest.raises(ValueError, match="--no-certify"):
+        codegen.certificate_digest(design, None)
+
 
 @pytest.mark.slow
 def test_real_certificate_if_available(design, tmp_path):
