@@ -83,12 +83,28 @@ class RBFBasis:
         if isinstance(x, (ca.SX, ca.MX, ca.DM)):
             if x.shape[0] != self.dim:
                 raise ValueError(f"basis input has length {x.shape[0]}, basis dimension is {self.dim}")
+            if self.grid_shape is not None:
+                return self._phi_grid(x)
             out = []
             for mu in self.centers:
                 z = (x - ca.DM(mu)) / ca.DM(self.widths)
                 out.append(ca.exp(-0.5 * ca.sumsqr(z)))
             return ca.vertcat(*out)
         return self.phi_numpy(x)
+
+    def _phi_grid(self, x):
+        """On a tensor grid the Gaussian factors over coordinates, and the 1-D factors are shared:
+        sum(points) exp calls instead of prod(points) (10 instead of 25 on a 5x5 grid)."""
+        factors = []
+        for j, axis in enumerate(_grid_axes(self.centers, self.grid_shape)):
+            factors.append([ca.exp(-0.5 * ((x[j] - c) / self.widths[j]) ** 2) for c in axis])
+        out = []
+        for index in np.ndindex(*self.grid_shape):  # C order, as the centres from meshgrid(ij).ravel()
+            term = factors[0][index[0]]
+            for j in range(1, self.dim):
+                term = term * factors[j][index[j]]
+            out.append(term)
+        return ca.vertcat(*out)
 
     def phi_numpy(self, x) -> np.ndarray:
         """Phi at points ``x`` of shape (q,) -> (l,) or (N, q) -> (N, l)."""
