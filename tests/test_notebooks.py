@@ -42,6 +42,7 @@ def test_notebook_runs_and_asserts(path):
 
 TAMPERING = [
     ("03_predictor_identity.ipynb", "flip_sign", "predictor identity"),
+    ("05_code_generation.ipynb", "perturb_initial_state", "C and Python differ"),
 ]
 
 
