@@ -20,7 +20,6 @@
 #include "plant.h"
 
 #define NCS_PI 3.141592653589793
-#define LINE_LEN (NCS_M > 0 ? NCS_M : 1)
 
 /* ref[i] = y_d^(i)(t) for y_d = offset + A sin(omega t), in the same operation order as ncskit. */
 static void reference(double t, double ref[NCS_N + 1])
@@ -59,7 +58,10 @@ int main(int argc, char **argv)
 {
     static const double x0[NCS_N] = NCS_SCENARIO_X0;
     long steps = NCS_SCENARIO_STEPS, drop_period = 0, k;
-    double x[NCS_N], x_next[NCS_N], yline[LINE_LEN], uline[LINE_LEN];
+    double x[NCS_N], x_next[NCS_N];
+#if NCS_M > 0
+    double yline[NCS_M], uline[NCS_M]; /* sensor and actuator lines, newest first */
+#endif
     double ref[NCS_N + 1];
     ncs_real ref_c[NCS_N + 1], u = 0;
     ncs_state state;
@@ -81,10 +83,12 @@ int main(int argc, char **argv)
     for (i = 0; i < NCS_N; ++i) {
         x[i] = x0[i];
     }
-    for (i = 0; i < LINE_LEN; ++i) {
+#if NCS_M > 0
+    for (i = 0; i < NCS_M; ++i) {
         yline[i] = x0[0]; /* the sensor line starts filled with y(0) */
         uline[i] = 0.0;   /* the actuator line starts with zeros */
     }
+#endif
 
     printf("k,t");
     for (i = 0; i <= NCS_N; ++i) printf(",ref%d", i);

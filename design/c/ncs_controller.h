@@ -13,8 +13,8 @@
  *
  * Properties: no dynamic allocation, no global mutable state (all file-scope data is const), re-entrant and
  * thread-safe for distinct ncs_state objects. CasADi work arrays are sized at generation time and live on the
- * stack of ncs_step (about NCS_STACK_BYTES bytes). A step either commits a complete new state or, on any error,
- * leaves the state bit-for-bit unchanged.
+ * stack of ncs_step_ex (NCS_WORK_BYTES bytes of arrays plus the locals of the generated function). A step
+ * either commits a complete new state or, on any error, leaves the state bit-for-bit unchanged.
  */
 #ifndef NCS_CONTROLLER_H
 #define NCS_CONTROLLER_H

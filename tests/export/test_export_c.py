@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from ncskit.design import (
+    BENCHMARK_DESIGNS,
     controller_layout,
     controller_step,
     diag_layout,
@@ -265,6 +266,36 @@ def test_float_accuracy(tmp_path_factory, design, c_run):
     assert du <= FLOAT_ACCURACY["bound_max_abs_du"], du
     assert dx <= FLOAT_ACCURACY["bound_max_abs_dx1"], dx
     assert du > 0  # it really is single precision
+
+
+VARIANTS = {
+    "van_der_pol": ("van_der_pol", {}),
+    "third_order (n = 3)": ("third_order", {}),
+    "smith": ("pendulum", {"predictor": {"kind": "smith"}}),
+    "rollout_innovation, f_and_g, ball": ("pendulum", {"predictor": {"kind": "rollout_innovation"},
+                                                       "adaptation": {"learn": "f_and_g", "projection": "ball",
+                                                                      "radius": 5.0}}),
+    "true_model": ("pendulum", {"predictor": {"kind": "true_model"}}),
+    "none, m = 0": ("pendulum", {"predictor": {"kind": "none"}, "timing": {"T": 0.0}}),
+}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_other_designs_match_python(variant, tmp_path):
+    """Other plants, n = 3, every predictor kind, f_and_g with ball projection, no delay: 3 s of the loop."""
+    name, changes = VARIANTS[variant]
+    d = BENCHMARK_DESIGNS[name]()
+    d = d.with_(**changes) if changes else d
+    steps = 3000
+    export_c(d, tmp_path, compute_certificate=False)
+    exe = _build(GCC, ["-std=c99", "-O1", "-Wall", "-Wextra", "-Werror"], tmp_path, "o1")["exe"]
+    c = _csv(_run([str(exe), str(steps)]).stdout)
+    R, D = _inputs(d, steps)
+    _, G = loop_rollout(d, steps)(initial_loop_state(d), R, D)
+    u_py = diag_layout(d.n).get(G.T, "u")[:, 0]
+    du = np.abs(c["u"] - u_py)
+    assert np.all(du <= 1e-12 * (1 + np.abs(u_py))), f"{variant}: max |du| = {du.max():.3g} at {int(du.argmax())}"
+    assert np.all(c["status"] == 0) and np.max(np.abs(u_py)) > 0.1
 
 
 @pytest.fixture(scope="module")
