@@ -252,10 +252,28 @@ def test_sanitizers_loop_and_fuzz(exported):
         assert all(int(counts[k]) > 100 for k in ("ok", "dropped", "err_measurement", "err_reference")), res.stdout
 
 
-def test_float_accuracy(tmp_path_factory, design, c_run):
+@pytest.fixture(scope="module")
+def exported_float(tmp_path_factory, design):
+    return export_c(design, tmp_path_factory.mktemp("export_float"), real="float", compute_certificate=False)
+
+
+def test_sanitizers_fuzz_float(exported_float):
+    """The fuzz driver on the single-precision export, under ASan + UBSan."""
+    d = exported_float.directory
+    objs = []
+    for src in (HERE / "fuzz_driver.c", d / "ncs_controller.c", d / "controller.c"):
+        objs.append(str(d / f"{src.stem}.san.o"))
+        _run([GCC, *SANITIZE, "-I", str(d), "-c", str(src), "-o", objs[-1]])
+    _run([GCC, *SANITIZE, "-o", str(d / "fuzz_float"), *objs, "-lm"])
+    res = _run([str(d / "fuzz_float"), "20000", "3"], env={"PATH": "/usr/bin:/bin"})
+    assert "runtime error" not in res.stderr and "Sanitizer" not in res.stderr, res.stderr[-2000:]
+    assert res.stdout.startswith("fuzz ok")
+
+
+def test_float_accuracy(exported_float, c_run):
     """casadi_real = float against the double export over the 20 s benchmark, within the documented bounds."""
-    out = tmp_path_factory.mktemp("export_float")
-    res = export_c(design, out, real="float", compute_certificate=False)
+    res = exported_float
+    out = res.directory
     h = (out / "ncs_controller.h").read_text()
     assert "typedef float ncs_real;" in h and "#define casadi_real float" in (out / "controller.h").read_text()
     exe = _build(GCC, STRICT, out, "gcc")["exe"]
