@@ -1,0 +1,195 @@
+"""Theorem 1 (a), robust observer: the bounded-real gain condition (T7) and the radius LMI (T8).
+
+Error equation with the centred Jacobian K (T6)::
+
+    e' = A_K e + b [ (h(xi,v) - h(xi_hat,v) - K^T e) + delta ],   A_K = A_o + b K^T,
+    |h(xi,v) - h(xi_hat,v) - K^T e| <= L_h ||e||,   |delta| <= delta_bar   (T4)
+"""
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+
+from .checks import make_check
+from .sdp import max_eig, min_eig, solve
+
+__all__ = ["hinf_norm_sdp", "hinf_norm_sweep", "gain_condition", "robust_observer"]
+
+
+def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
+    """Bounded-real lemma (T7a): min g2 s.t. [[A^T P + P A + I, P b], [b^T P, -g2]] <= 0, P > 0.
+
+    Returns ``(bound, P)`` with ``bound >= ||(sI - A)^-1 b||_inf`` after a numpy re-check of the LMI
+    (the bound is inflated until the numpy maximum eigenvalue is <= 0).
+    """
+    n = A.shape[0]
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        return math.inf, None
+    P = cp.Variable((n, n), symmetric=True)
+    g2 = cp.Variable()
+    bb = b.reshape(n, 1)
+    M = cp.bmat([[A.T @ P + P @ A + np.eye(n), P @ bb], [bb.T @ P, -cp.reshape(g2, (1, 1), order="F")]])
+    solve(cp.Problem(cp.Minimize(g2), [M << 0, P >> 1e-9 * np.eye(n)]))
+    if P.value is None:
+        return math.inf, None
+    Pv = 0.5 * (P.value + P.value.T)
+    g2v = float(g2.value)
+    # numpy re-check; inflate g2 until the LMI holds with the computed P
+    for _ in range(60):
+        Mv = np.block([[A.T @ Pv + Pv @ A + np.eye(n), Pv @ bb], [bb.T @ Pv, -np.array([[g2v]])]])
+        if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
+            return math.sqrt(g2v), Pv
+        g2v *= 1.0 + 1e-6
+        g2v += 1e-12
+    return math.inf, None
+
+
+def hinf_norm_sweep(A: np.ndarray, b: np.ndarray, points: int = 4000) -> float:
+    """Independent numpy value of sup_w ||(jwI - A)^-1 b||_2 on a log grid (a lower estimate)."""
+    n = A.shape[0]
+    eig = np.abs(np.linalg.eigvals(A))
+    w = np.concatenate([[0.0], np.logspace(np.log10(max(eig.min(), 1e-3)) - 3, np.log10(eig.max()) + 3, points)])
+    vals = [np.linalg.norm(np.linalg.solve(1j * wi * np.eye(n) - A, b)) for wi in w]
+    return float(np.max(vals))
+
+
+def gain_condition(A_o, b, K, L_h):
+    """Check ``gain_condition`` (T7): L_h < L_tol = 1 / ||(sI - A_K)^-1 b||_inf, A_K Hurwitz."""
+    A_K = A_o + np.outer(b, K)
+    hurwitz = bool(np.max(np.linalg.eigvals(A_K).real) < 0)
+    g_sdp, _ = hinf_norm_sdp(A_K, b) if hurwitz else (math.inf, None)
+    g_sweep = hinf_norm_sweep(A_K, b) if hurwitz else math.inf
+    consistent = hurwitz and g_sweep <= g_sdp * (1 + 1e-6) and g_sdp <= g_sweep * 1.01
+    L_tol = 1.0 / g_sdp if g_sdp > 0 else math.inf
+    poles = np.linalg.eigvals(A_o)
+    return make_check(
+        "gain_condition", L_h, L_tol, "<",
+        f"centred Lipschitz constant L_h = {L_h:.4g} vs tolerated 1/||(sI-A_K)^-1 b||_inf = {L_tol:.4g} "
+        f"(SDP {g_sdp:.5g}, frequency sweep {g_sweep:.5g}); observer poles {np.round(np.sort(poles.real), 3).tolist()}",
+        "(T7)", extra_ok=consistent,
+        data={"hinf_sdp": g_sdp, "hinf_sweep": g_sweep, "A_K_hurwitz": hurwitz}), A_K
+
+
+def _radius_lmi(A_K, b, L_h, a):
+    """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P) re-checked, or (inf, None)."""
+    n = A_K.shape[0]
+    P = cp.Variable((n, n), symmetric=True)
+    tau = cp.Variable(nonneg=True)
+    mu = cp.Variable(nonneg=True)
+    bb = b.reshape(n, 1)
+    z = np.zeros((1, 1))
+    M = cp.bmat([
+        [A_K.T @ P + P @ A_K + 2 * a * P + tau * L_h**2 * np.eye(n), P @ bb, P @ bb],
+        [bb.T @ P, -cp.reshape(tau, (1, 1), order="F"), z],
+        [bb.T @ P, z, -cp.reshape(mu, (1, 1), order="F")],
+    ])
+    solve(cp.Problem(cp.Minimize(mu + 1e-9 * cp.trace(P)), [M << 0, P >> np.eye(n)]))
+    if P.value is None or mu.value is None:
+        return math.inf, None, None
+    Pv = 0.5 * (P.value + P.value.T)
+    tv, mv = float(tau.value), float(mu.value)
+    for _ in range(80):
+        Mv = np.block([
+            [A_K.T @ Pv + Pv @ A_K + 2 * a * Pv + tv * L_h**2 * np.eye(n), Pv @ bb, Pv @ bb],
+            [bb.T @ Pv, -np.array([[tv]]), z],
+            [bb.T @ Pv, z, -np.array([[mv]])],
+        ])
+        if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
+            return mv, Pv, tv
+        mv = mv * (1 + 1e-4) + 1e-12
+        tv = tv * (1 + 1e-6) + 1e-12
+    return math.inf, None, None
+
+
+def _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0):
+    """All-time bound (T9b): min t s.t. (T8) at this a, P >= I, mu delta_bar^2/(2a) <= t and V_e <= t at the
+    vertices of the initial error box e0 +- r0. Then ||e(t)|| <= sqrt(t) for all t >= t0."""
+    n = A_K.shape[0]
+    P = cp.Variable((n, n), symmetric=True)
+    tau = cp.Variable(nonneg=True)
+    mu = cp.Variable(nonneg=True)
+    t = cp.Variable()
+    bb = b.reshape(n, 1)
+    z = np.zeros((1, 1))
+    M = cp.bmat([
+        [A_K.T @ P + P @ A_K + 2 * a * P + tau * L_h**2 * np.eye(n), P @ bb, P @ bb],
+        [bb.T @ P, -cp.reshape(tau, (1, 1), order="F"), z],
+        [bb.T @ P, z, -cp.reshape(mu, (1, 1), order="F")],
+    ])
+    from .predictor import box_vertices
+
+    verts = box_vertices(e0_vec - r0, e0_vec + r0)
+    cons = [M << 0, P >> np.eye(n), mu * delta_bar**2 / (2 * a) <= t]
+    cons += [cp.quad_form(v, P) <= t for v in verts]
+    solve(cp.Problem(cp.Minimize(t), cons))
+    if P.value is None:
+        return math.inf, None
+    Pv = 0.5 * (P.value + P.value.T)
+    tv, mv = float(tau.value), float(mu.value)
+    for _ in range(80):
+        Mv = np.block([
+            [A_K.T @ Pv + Pv @ A_K + 2 * a * Pv + tv * L_h**2 * np.eye(n), Pv @ bb, Pv @ bb],
+            [bb.T @ Pv, -np.array([[tv]]), z],
+            [bb.T @ Pv, z, -np.array([[mv]])],
+        ])
+        if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
+            break
+        mv = mv * (1 + 1e-4) + 1e-12
+        tv = tv * (1 + 1e-6) + 1e-12
+    else:
+        return math.inf, None
+    t_ok = max(mv * delta_bar**2 / (2 * a), max(float(v @ Pv @ v) for v in verts))
+    return t_ok, Pv
+
+
+def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float):
+    """Theorem 1 (a): choose a and P (T8) for the smallest ultimate radius r_e = delta_bar sqrt(mu/(2 a lambda_min P)).
+
+    The initial error set is e(0) in e0_vec + B(r0) (xi(0) = x0 +- r0, xi_hat(0) = xhat0), so
+    V_e(0) <= (||P^{1/2} e0_vec|| + sqrt(lambda_max P) r0)^2.
+
+    Returns
+    -------
+    dict with a, mu, tau, P, level, r_e (ultimate), r_e_all (all-time), y_e (bound on |c^T e|), V0.
+    """
+    best = None
+    # golden-section search on log a over (0, a_hi); a_hi below the decay rate of A_K
+    a_hi = 0.999 * float(-np.max(np.linalg.eigvals(A_K).real))
+    if not np.isfinite(a_hi) or a_hi <= 0:
+        return None
+    grid = a_hi * np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
+    results = []
+    for a in grid:
+        mu, P, tau = _radius_lmi(A_K, b, L_h, a)
+        if P is not None:
+            r = delta_bar * math.sqrt(mu / (2 * a * min_eig(P)))
+            results.append((r, a, mu, P, tau))
+    if not results:
+        return None
+    results.sort(key=lambda t: t[0])
+    r, a, mu, P, tau = results[0]
+    # one refinement between neighbours
+    for a2 in (a * 0.8, a * 1.2):
+        if a2 < a_hi:
+            mu2, P2, tau2 = _radius_lmi(A_K, b, L_h, a2)
+            if P2 is not None:
+                r2 = delta_bar * math.sqrt(mu2 / (2 * a2 * min_eig(P2)))
+                if r2 < r:
+                    r, a, mu, P, tau = r2, a2, mu2, P2, tau2
+    level = mu * delta_bar**2 / (2 * a)  # limsup V_e
+    t_all, P_all = _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0)
+    lmin, lmax = min_eig(P), max_eig(P)
+    V0 = (math.sqrt(float(e0_vec @ P @ e0_vec)) + math.sqrt(lmax) * r0) ** 2
+    c = np.zeros(A_K.shape[0])
+    c[0] = 1.0
+    cPc = float(c @ np.linalg.solve(P, c))
+    r_all = math.sqrt(max(level, V0) / lmin)
+    box_all = math.sqrt(max(level, V0)) * np.sqrt(np.diag(np.linalg.inv(P)))
+    if P_all is not None and math.sqrt(t_all) < r_all:
+        r_all = math.sqrt(t_all / min_eig(P_all))
+        box_all = math.sqrt(t_all) * np.sqrt(np.diag(np.linalg.inv(P_all)))
+    return dict(a=a, mu=mu, tau=tau, P=P, level=level, r_e=math.sqrt(level / lmin),
+                r_e_all=r_all, box_all=box_all, P_all=P_all, y_e=math.sqrt(level * cPc),
+                y_e_all=math.sqrt(max(level, V0) * cPc), alpha=2 * a, beta=mu * delta_bar**2, V0=V0)

@@ -1,0 +1,122 @@
+"""IPOPT counterexample search (T20): maximise V' + alpha V - beta of each Lyapunov inequality over its region.
+
+A positive maximum is a point where the claimed inequality fails; the check then fails and reports it.
+The searches evaluate the true f and g and the code's own model and control law, so they test the
+assumption constants (eps_bar, L_h, delta_W) as well as the algebra.
+"""
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from .checks import make_check
+from .controller import _phase_ref, control_law_sx
+from .optimize import maximize
+
+__all__ = ["observer_counterexample", "controller_counterexample"]
+
+
+def _model_h(design, x, v, W):
+    from ncskit.design.model import regressor
+
+    return design.adaptation.g_c * v + ca.dot(W, regressor(design, x, v))
+
+
+def _set_constraint(design, W):
+    ad = design.adaptation
+    W0 = design.prior
+    if ad.projection == "ball":
+        return [ca.sumsqr(W - ca.DM(W0)) - ad.radius**2]
+    return []
+
+
+def observer_counterexample(design, robust, starts: int = 10, seed: int = 1):
+    """Search for V_e' + alpha V_e - beta > 0 with V_e = e^T P e, e = xi - xi_hat (T9), over
+    xi, xi_hat in Omega, |v| <= U, |d| <= b_d, W in the projection set."""
+    n, p = design.n, design.regressor_size
+    plant = design.plant
+    g = design.gains
+    W0 = design.prior
+    ad = design.adaptation
+    if robust is None:
+        return make_check("counterexample_observer", math.nan, 0.0, "<=",
+                          "no robust-observer certificate to test (T8 infeasible)", "(T20)", extra_ok=False)
+    P, alpha, beta = robust["P"], robust["alpha"], robust["beta"]
+    xi = ca.SX.sym("xi", n)
+    xh = ca.SX.sym("xh", n)
+    v = ca.SX.sym("v")
+    d = ca.SX.sym("d")
+    W = ca.SX.sym("W", p)
+    z = ca.vertcat(xi, xh, v, d, W)
+    As_row = ca.DM(g.A_s[-1, :]).T
+    h_true = plant.f(xi) - ca.mtimes(As_row, xi) + plant.g(xi) * v
+    e = xi - xh
+    Pd = ca.DM(P)
+    edot = ca.mtimes(ca.DM(g.A_o), e) + ca.DM(g.b) * (h_true - _model_h(design, xh, v, W) + d)
+    obj = 2 * ca.mtimes([e.T, Pd, edot]) + alpha * ca.mtimes([e.T, Pd, e]) - beta
+    lo = np.concatenate([plant.omega.lo, plant.omega.lo, [-plant.u_max, -plant.b_d], W0 - ad.radius])
+    hi = np.concatenate([plant.omega.hi, plant.omega.hi, [plant.u_max, plant.b_d], W0 + ad.radius])
+    rng = np.random.default_rng(seed)
+    S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
+    S[:, 2 * n + 2:] = W0 + (S[:, 2 * n + 2:] - W0) * (0.5 / math.sqrt(p) if ad.projection == "ball" else 1.0)
+    # starts near the diagonal xi_hat = xi (where the ultimate set lives)
+    S[: starts // 2, n:2 * n] = S[: starts // 2, :n] + 0.02 * rng.standard_normal((starts // 2, n))
+    cons = _set_constraint(design, W)
+    best, zb = maximize(("cx_obs", design.hash), z, obj, lo, hi, S, ca.vertcat(*cons) if cons else None,
+                        np.zeros(len(cons)) if cons else None)
+    point = {} if zb is None else {"xi": zb[:n].tolist(), "xi_hat": zb[n:2 * n].tolist(), "v": float(zb[2 * n]),
+                                   "d": float(zb[2 * n + 1])}
+    ok = best <= 0
+    return make_check(
+        "counterexample_observer", best, 0.0, "<=",
+        f"IPOPT max of V_e' + alpha V_e - beta over Omega^2 x U x D x set from {starts} starts = {best:.4g}"
+        + ("" if ok else f" > 0: counterexample at {point}"), "(T20)", data={"point": point})
+
+
+def controller_counterexample(design, asm, ctrl, pred, starts: int = 10, seed: int = 2):
+    """Search for V_s' + k V_s - B^2/k > 0, V_s = s_chi^2, s_chi = Lambda^T (x(t+T) - x_d) (T15), with
+    x(t+T) in Omega, ||e_p||_P <= r_pP, x_p = x(t+T) - e_p in Omega, W in the set, |u_raw| <= u_max (the
+    region where Theorem 2 claims the inequality), and the code's clipped control law."""
+    n, p = design.n, design.regressor_size
+    plant = design.plant
+    ctl = design.controller
+    W0 = design.prior
+    ad = design.adaptation
+    if not (np.isfinite(ctrl["r_s"]) and np.isfinite(pred["r_pP"])):
+        return make_check("counterexample_controller", math.nan, 0.0, "<=", "no finite controller radius to test",
+                          "(T20)", extra_ok=False)
+    chi = ca.SX.sym("chi", n)
+    ep = ca.SX.sym("ep", n)
+    phi = ca.SX.sym("phi")
+    d = ca.SX.sym("d")
+    W = ca.SX.sym("W", p)
+    z = ca.vertcat(chi, ep, phi, d, W)
+    r = _phase_ref(design, phi)
+    x_p = chi - ep
+    u, u_raw, *_ = control_law_sx(design, x_p, r, W)
+    Lam = ctl.Lambda
+    s = sum(Lam[i] * (chi[i] - r[i]) for i in range(n))
+    sdot = sum(ctl.lam[i] * (chi[i + 1] - r[i + 1]) for i in range(n - 1)) + plant.f(chi) + plant.g(chi) * u + d - r[n]
+    B = ctrl["bracket"]
+    obj = 2 * s * sdot + ctl.k * s**2 - B**2 / ctl.k
+    Pp = ca.DM(pred["P"])
+    cons = [ca.mtimes([ep.T, Pp, ep]) - pred["r_pP"] ** 2]
+    cons += [x_p[i] - plant.omega.hi[i] for i in range(n)] + [plant.omega.lo[i] - x_p[i] for i in range(n)]
+    cons += _set_constraint(design, W)
+    cons += [u_raw**2 - plant.u_max**2]  # the inequality is claimed where the saturation is inactive (T15)
+    rp = pred["r_p"]
+    lo = np.concatenate([plant.omega.lo, -np.full(n, rp), [0.0, -plant.b_d], W0 - ad.radius])
+    hi = np.concatenate([plant.omega.hi, np.full(n, rp), [2 * math.pi, plant.b_d], W0 + ad.radius])
+    rng = np.random.default_rng(seed)
+    S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
+    S[:, n:2 * n] *= 0.1
+    S[:, 2 * n + 2:] = W0
+    best, zb = maximize(("cx_ctl", design.hash), z, obj, lo, hi, S, ca.vertcat(*cons), np.zeros(len(cons)))
+    point = {} if zb is None else {"x_future": zb[:n].tolist(), "e_p": zb[n:2 * n].tolist(), "phase": float(zb[2 * n])}
+    ok = best <= 0
+    return make_check(
+        "counterexample_controller", best, 0.0, "<=",
+        f"IPOPT max of V_s' + k V_s - B^2/k (B = {B:.4g}) from {starts} starts = {best:.4g}"
+        + ("" if ok else f" > 0: counterexample at {point}"), "(T20)", data={"point": point})

@@ -1,0 +1,37 @@
+"""``certified_delay_margin``: the largest T = m h (bisection on m) at which every check passes."""
+from __future__ import annotations
+
+__all__ = ["certified_delay_margin"]
+
+
+def certified_delay_margin(design, T_max: float | None = None, starts: int = 4) -> float:
+    """Largest certified one-way delay T (seconds) in [h, T_max] found by bisection on m = T/h.
+
+    Assumes the checks are monotone in T (the prediction horizon 2T enters through e^{2 nu T}); each probe is a
+    full ``certify`` at that T with the rollout sub-steps set to 2m (one sample each) when the design's value no
+    longer divides 2m. Returns 0.0 when even T = h fails.
+    """
+    from .certifier import certify
+
+    h = design.timing.h
+    m_hi = int(round((T_max if T_max is not None else 4 * max(design.timing.T, h)) / h))
+
+    def ok(m: int) -> bool:
+        sub = design.predictor.substeps
+        if (2 * m) % sub:
+            sub = 2 * m
+        d = design.with_(timing={"T": m * h}, predictor={"substeps": sub})
+        return certify(d, starts=starts).passed
+
+    if not ok(1):
+        return 0.0
+    if ok(m_hi):
+        return m_hi * h
+    lo, hi = 1, m_hi
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo * h

@@ -1,0 +1,21 @@
+"""Radii as a function of the ball radius rho (the prior-knowledge curve, DESIGN 3)."""
+from __future__ import annotations
+
+__all__ = ["radius_curve"]
+
+
+def radius_curve(design, rhos, starts: int = 2) -> list[dict]:
+    """For each rho: certify the design with ``adaptation.radius = rho`` (ball around the same prior).
+
+    Returns a list of ``{"rho", "passed", "failed", "eps_bar", "delta_bar", **radii}``.
+    """
+    from .certifier import certify
+
+    out = []
+    for rho in rhos:
+        d = design.with_(adaptation={"projection": "ball", "radius": float(rho)})
+        cert = certify(d, starts=starts)
+        c = cert.constants["assumptions"]
+        out.append({"rho": float(rho), "passed": cert.passed, "failed": [x.name for x in cert.failed()],
+                    "eps_bar": c["eps_bar"], "delta_bar": cert.constants["delta_bar"], **cert.radii})
+    return out

@@ -1,0 +1,33 @@
+"""Solving the SDPs: Clarabel first, SCS as fallback, and numpy re-checks of every answer."""
+from __future__ import annotations
+
+import cvxpy as cp
+import numpy as np
+
+__all__ = ["solve", "sym", "max_eig", "min_eig"]
+
+
+def solve(problem: cp.Problem) -> str:
+    """Solve with Clarabel, fall back to SCS; return the status (never trusted alone: callers re-check)."""
+    for solver, kw in (("CLARABEL", {}), ("SCS", {"eps": 1e-9, "max_iters": 20000})):
+        try:
+            problem.solve(solver=solver, **kw)
+        except (cp.SolverError, Exception):  # noqa: BLE001 - any solver failure means try the next
+            continue
+        if problem.status in ("optimal", "optimal_inaccurate"):
+            return problem.status
+    return problem.status or "solver_error"
+
+
+def sym(M) -> np.ndarray:
+    M = np.asarray(M, dtype=float)
+    return 0.5 * (M + M.T)
+
+
+def max_eig(M) -> float:
+    """Largest eigenvalue of the symmetric part (numpy re-check)."""
+    return float(np.max(np.linalg.eigvalsh(sym(M))))
+
+
+def min_eig(M) -> float:
+    return float(np.min(np.linalg.eigvalsh(sym(M))))
