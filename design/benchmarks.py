@@ -59,24 +59,55 @@ def _third_order(p: dict) -> dict:
 
 
 
+# W0 for the pendulum: batch least squares on the shipped recorded (y, u) data,
+# ncskit.verification.identification.identify_prior(pendulum_design()) on verification/data/pendulum_id.csv
+# (tests/verification/test_identification.py checks that it reproduces these numbers).
+PENDULUM_PRIOR = [
+    -352.848322716533, 285.4126284565381, 253.5241045865082, -609.5418337422216,
+    281.84732458583863, 1242.8377880634685, -948.7059573107073, -1336.6819161035694,
+    2728.132128682969, -1360.7452851702815, -2518.811512438146, 2476.2181968895216,
+    1864.1861875231573, -4829.5311018279635, 2651.50995895706, 3387.9411679181153,
+    -4357.498714238914, -528.4454150778324, 4612.61104754702, -2958.7468821094126,
+    -3050.5528324534807, 4836.3001020437205, -1379.547722947513, -2343.8458190134716,
+    2030.4892138899772, 1681.3087422489766, -3107.3213232784847, 1639.0839778645484,
+    444.92442088419244, -833.7204878262698, -409.85379271227293, 852.2494481911444,
+    -538.6145973765007, 1.8833240593889968, 193.15468541447564, -11.698814964628582,
+    4.665917863606865, -17.881561572476016, 26.287103715102717, -26.798729995122017,
+    56.379863868902305, -50.428251093816925, 109.83650576702928, -130.93111082748783,
+    112.57289930659135, -149.43790644820797, 207.22056333731143, -349.0618326602853,
+    349.0520929359268, -248.37940491864447, 246.99655199082406, -423.24735417337934,
+    637.8983284285357, -573.726836946617, 351.89183127622846, -259.03841502704245,
+    495.94282777558124, -706.710907924652, 596.4776899727445, -329.0497385484231,
+    164.95666050392902, -336.411342646089, 464.04606234810717, -375.94951512039825,
+    192.45202823157842, -50.47800330336031, 106.78359218480364, -144.33546730896478,
+    113.7442622531562, -55.307509956981214,
+]
+
+
 def pendulum_design():
-    """The DESIGN 7 benchmark: T = 50 ms each way, h = 1 ms, y_d = (pi/30) sin t, d = 0.1 sin 2t."""
+    """The DESIGN 7 benchmark: T = 50 ms each way, h = 1 ms, y_d = (pi/30) sin t, d = 0.1 sin 2t.
+
+    The certifiability-related settings (u_max, observer poles, learn f and g, gamma, sigma, the ball of radius
+    0.005 around the identified prior, the 7x5 basis, A_s from (s+0.1)^2) are those for which
+    ``ncskit.verification.certify`` passes every check; see docs/theory.md and the CONTRACT notes.
+    """
     from .design import Design
 
     return Design.from_dict(
         {
-            "plant": {"name": "pendulum", "u_max": 50.0, "b_d": 0.1, "omega_lo": [-0.6, -1.5], "omega_hi": [0.6, 1.5],
+            "plant": {"name": "pendulum", "u_max": 15.0, "b_d": 0.1, "omega_lo": [-0.6, -1.5], "omega_hi": [0.6, 1.5],
                       "params": {"g_a": 9.8, "m_c": 1.0, "m": 0.1, "l": 0.5, "g_d": 2.0, "g0": 1.15}},
             "timing": {"h": 0.001, "T": 0.05, "rk4_substeps": 1},
-            "model": {"poles": [-2.0, -2.0]},
-            "basis": {"lo": [-0.6, -1.5], "hi": [0.6, 1.5], "points": [5, 5], "widths": [0.3, 0.75]},
-            "observer": {"filter_roots": [-20.0], "alpha0": 40.0},
-            "adaptation": {"learn": "f_only", "g_c": 1.35, "gamma": 2e4, "sigma": 1e-4, "projection": "box", "radius": 50.0},
+            "model": {"poles": [-0.1, -0.1]},
+            "basis": {"lo": [-0.6, -1.5], "hi": [0.6, 1.5], "points": [7, 5], "widths": [0.5, 1.5]},
+            "observer": {"filter_roots": [-100.0], "alpha0": 200.0},
+            "adaptation": {"learn": "f_and_g", "g_c": 1.35, "gamma": 2e3, "sigma": 1e-2, "projection": "ball",
+                           "radius": 0.005, "prior": PENDULUM_PRIOR},
             "predictor": {"kind": "rollout", "substeps": 20},
             "controller": {"lam": [10.0], "k": 10.0, "g_lo": 0.5},
             "reference": {"amplitude": math.pi / 30, "omega": 1.0},
-            "scenario": {"t_final": 20.0, "x0": [0.05, 0.0], "xhat0": [0.0, 0.0], "disturbance": "sine",
-                         "d_amplitude": 0.1, "d_omega": 2.0, "initial_radius": 0.05},
+            "scenario": {"t_final": 20.0, "x0": [0.05, 0.0], "xhat0": [0.05, 0.0], "disturbance": "sine",
+                         "d_amplitude": 0.1, "d_omega": 2.0, "initial_radius": 0.01},
         }
     )
 

@@ -216,17 +216,20 @@ def compute_assumptions(design) -> Assumptions:
     third_phi = 1.38 / float(np.min(basis.widths)) ** 3
     T3f, T3g = _third_bounds(design, X)
 
-    # W* and the approximation errors (T2, T2a)
+    # W* and the approximation errors (T2, T2a); W* is fitted on every 3rd grid point per coordinate (any W* in
+    # the set is admissible: eps_bar is then evaluated for it on the full grid)
+    idx = np.arange(X.shape[0]).reshape((pts,) * n)
+    sub = idx[(slice(None, None, 3),) * n].ravel()
     radius = ad.radius
     if ad.learn == "f_only":
-        Wf = _fit(Phi, f0, W0[:l], ad.projection, radius if ad.projection == "box" else radius)
+        Wf = _fit(Phi[sub], f0[sub], W0[:l], ad.projection, radius)
         Wg = np.zeros(l)
         W_star = Wf
     else:
         # fit f and g jointly inside the set: ball radius shared (split equally in squares), box per entry
         r_each = radius if ad.projection == "box" else radius / np.sqrt(2.0)
-        Wf = _fit(Phi, f0, W0[:l], ad.projection, r_each)
-        Wg = _fit(Phi, g - ad.g_c, W0[l:], ad.projection, r_each)
+        Wf = _fit(Phi[sub], f0[sub], W0[:l], ad.projection, r_each)
+        Wg = _fit(Phi[sub], (g - ad.g_c)[sub], W0[l:], ad.projection, r_each)
         W_star = np.concatenate([Wf, Wg])
     rf = f0 - Phi @ Wf
     grf = df0 - np.einsum("nli,l->ni", dPhi, Wf)

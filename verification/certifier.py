@@ -57,6 +57,15 @@ def _boxes(design, robust, pred, ctrl) -> dict:
 
 
 def certify(design, assumptions: Assumptions | None = None, starts: int = 10) -> Certificate:
+    """See ``_certify``; BLAS runs single-threaded inside (on a shared 2-core machine the threaded BLAS is
+    two orders of magnitude slower for these small problems)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _certify(design, assumptions, starts)
+
+
+def _certify(design, assumptions: Assumptions | None = None, starts: int = 10) -> Certificate:
     """Check every condition of Theorems 1-2 (docs/theory.md) for ``design``.
 
     Parameters
