@@ -70,6 +70,7 @@ def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf
             r = validation.radii[name].radius
             if np.isfinite(r):
                 axes[1].axhline(r, color=style, ls=":", lw=1.2, label=f"certified {name} radius")
+                axes[1].set_ylim(top=max(axes[1].get_ylim()[1], 2 * r))
     axes[1].set_ylabel("errors")
     axes[1].legend(fontsize=7)
     axes[2].plot(traj.t, traj.W_norm, lw=0.9)
@@ -79,21 +80,23 @@ def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf
     axes[3].set_ylabel("u")
     axes[3].legend(fontsize=8)
     lyap = None if validation is None else validation.lyapunov
-    if lyap is not None and lyap.applicable:
+    if lyap is not None and lyap.V.size:
         axes[4].semilogy(lyap.t, np.maximum(lyap.V, 1e-16), lw=0.9, label="V(t)")
-        axes[4].semilogy(lyap.t, np.maximum(lyap.bound, 1e-16), "k--", lw=1.0,
-                         label=r"bound: $\dot W=-\alpha W+\beta$, $W(t_0)=V(t_0)$")
+        if lyap.applicable:
+            axes[4].semilogy(lyap.t, np.maximum(lyap.bound, 1e-16), "k--", lw=1.0,
+                             label=r"bound: $\dot W=-\alpha W+\beta$, $W(t_0)=V(t_0)$")
+        else:
+            axes[4].set_title(f"no certified bound: {lyap.reason}", fontsize=8)
         if lyap.step_violations:
             tv = np.array([v[0] for v in lyap.step_violations])
-            idx = np.searchsorted(lyap.t, tv)
-            idx = np.clip(idx, 0, lyap.t.size - 1)
+            idx = np.clip(np.searchsorted(lyap.t, tv), 0, lyap.t.size - 1)
             axes[4].plot(tv, np.maximum(lyap.V[idx], 1e-16), "r.", ms=2,
                          label=f"{len(lyap.step_violations)} per-sample violations")
         axes[4].legend(fontsize=7)
     else:
         reason = "no certificate" if lyap is None else lyap.reason
-        axes[4].text(0.5, 0.5, f"V(t) not checked: {reason}", ha="center", va="center", transform=axes[4].transAxes,
-                     fontsize=8)
+        axes[4].text(0.5, 0.5, f"V(t) not available: {reason}", ha="center", va="center",
+                     transform=axes[4].transAxes, fontsize=8)
     axes[4].set_ylabel("V(t)")
     axes[4].set_xlabel("t [s]")
     for ax in axes:
@@ -117,9 +120,12 @@ def plot_mc_envelope(mc, out, radii=None, stem: str = "mc_envelope", formats=("p
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows (undefined errors)
             med = np.nanmedian(env, axis=0)
-        ax.fill_between(mc.t, 1e-12, np.clip(mc.envelope(name), 1e-12, 1e6), alpha=0.3,
-                        label=f"max over {mc.runs} runs")
-        ax.semilogy(mc.t, np.clip(med, 1e-12, 1e6), lw=0.9, label="median")
+        pos = med[np.isfinite(med) & (med > 0)]
+        floor = max(1e-12, 0.3 * float(np.min(pos))) if pos.size else 1e-12
+        top = np.clip(mc.envelope(name), floor, 1e6)
+        ax.fill_between(mc.t, floor, top, where=np.isfinite(top), alpha=0.3, label=f"max over {mc.runs} runs")
+        ax.semilogy(mc.t, np.clip(med, floor, 1e6), lw=0.9, label="median")
+        ax.set_ylim(bottom=floor)
         r = None if radii is None else radii.get(name)
         if r is not None and np.isfinite(r):
             ax.axhline(r, color="r", ls="--", lw=1.2, label=f"certified radius {r:.3g}")

@@ -83,12 +83,26 @@ def test_certificate_for_another_design_is_refused(short_run, make_certificate):
         validate(short_run, cert)
 
 
-def test_real_certificate(design, short_run):
-    """The verification layer's certify, as is and with its radii shrunk below the run's bounds."""
+@pytest.mark.parametrize("poles", [None, (-80.0, -160.0)], ids=["shipped", "fast_observer"])
+def test_real_certificate(design, short_run, poles):
+    """The verification layer's certify, as is and with its radii shrunk below the run's bounds.
+
+    The shipped pendulum design is not certified (radii inf, reported as vacuous); with observer
+    poles at -80, -160 the radii are finite and must hold on the run.
+    """
+    from ncskit.simulation.networked import simulate
     from ncskit.verification import certify
 
+    if poles is not None:
+        design = design.with_(observer={"poles": list(poles)})
+        short_run = simulate(design, 3.0, return_states=True)
     cert = certify(design)
     val = validate(short_run, cert)
+    for rc in val.radii.values():
+        if math.isfinite(rc.radius):
+            assert rc.conservatism == pytest.approx(rc.radius / rc.ultimate_bound)
+            if poles is not None:  # a certified radius that the run leaves is a finding, not noise
+                assert not rc.violated, rc.line()
     assert set(val.radii) == {"observer", "prediction", "tracking"}
     for rc in val.radii.values():
         assert rc.violated == (math.isfinite(rc.radius) and (rc.entry_time is None or not rc.stays_inside))
