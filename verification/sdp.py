@@ -1,6 +1,8 @@
 """Solving the SDPs: Clarabel first, SCS as fallback, and numpy re-checks of every answer."""
 from __future__ import annotations
 
+import warnings
+
 import cvxpy as cp
 import numpy as np
 
@@ -11,8 +13,11 @@ def solve(problem: cp.Problem) -> str:
     """Solve with Clarabel, fall back to SCS; return the status (never trusted alone: callers re-check)."""
     for solver, kw in (("CLARABEL", {}), ("SCS", {"eps": 1e-9, "max_iters": 20000})):
         try:
-            problem.solve(solver=solver, **kw)
-        except (cp.SolverError, Exception):  # noqa: BLE001 - any solver failure means try the next
+            with warnings.catch_warnings():
+                # "solution may be inaccurate": every answer is re-checked with numpy by the caller
+                warnings.simplefilter("ignore")
+                problem.solve(solver=solver, **kw)
+        except Exception:  # noqa: BLE001 - any solver failure means: try the next solver
             continue
         if problem.status in ("optimal", "optimal_inaccurate"):
             return problem.status

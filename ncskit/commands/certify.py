@@ -1,0 +1,55 @@
+"""``ncskit certify FILE [--json OUT] [--force]``: every proof condition as a table; exit 1 when any fails."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+
+def _fmt(v: float) -> str:
+    if isinstance(v, float) and (math.isinf(v) or math.isnan(v)):
+        return str(v)
+    return f"{v:.5g}"
+
+
+def run(args) -> int:
+    from ncskit.design import load_design
+    from ncskit.output_dir import OutputDir
+    from ncskit.verification import certify
+
+    design = load_design(args.design)
+    target = None
+    if args.json:
+        out = Path(args.json)
+        if out.is_dir():
+            raise ValueError(f"--json {args.json!r} is a directory; give a file name")
+        target = OutputDir(out.parent if str(out.parent) else ".", overwrite=args.force).claim(out.name)
+    cert = certify(design, starts=args.starts)
+    print(f"ncskit certify: {args.design} (design {design.hash[:12]}, plant {design.plant.name}, "
+          f"T = {design.timing.T * 1e3:g} ms, h = {design.timing.h * 1e3:g} ms)")
+    header = f"{'check':28s} {'result':6s} {'value':>12s}    {'threshold':<12s} {'eq.':7s}"
+    print(header)
+    print("-" * len(header))
+    for c in cert.checks:
+        print(f"{c.name:28s} {'pass' if c.passed else 'FAIL':6s} {_fmt(c.value):>12s} {c.relation:2s} "
+              f"{_fmt(c.threshold):<12s} {c.equation:7s}")
+        if not c.passed:
+            print(f"    {c.explanation}")
+    print("\nradii: " + ", ".join(f"{k} {_fmt(v)}" for k, v in cert.radii.items()))
+    print(f"V' <= -alpha V + beta with alpha = {_fmt(cert.alpha)}, beta = {_fmt(cert.beta)}; "
+          f"certify took {cert.wall_time:.2f} s")
+    failed = cert.failed()
+    print(f"\n{'PASSED' if cert.passed else 'FAILED'}: {len(cert.checks) - len(failed)}/{len(cert.checks)} checks pass"
+          + ("" if cert.passed else " (failed: " + ", ".join(c.name for c in failed) + ")"))
+    if target is not None:
+        target.write_text(cert.to_json())
+        print(f"certificate: {target}")
+    return 0 if cert.passed else 1
+
+
+def register(sub) -> None:
+    p = sub.add_parser("certify", help="check every condition of the proof (docs/theory.md) for a design file")
+    p.add_argument("design", help="design TOML, e.g. examples/pendulum.toml")
+    p.add_argument("--json", metavar="OUT", help="write the certificate as JSON to OUT")
+    p.add_argument("--force", action="store_true", help="overwrite OUT even if ncskit did not write it")
+    p.add_argument("--starts", type=int, default=10, help="IPOPT starts per counterexample search (default 10)")
+    p.set_defaults(func=run)
