@@ -30,11 +30,12 @@ Semantics of the wrapper (``ncs_controller.c``):
   live on the stack of ``ncs_step_ex``, so distinct ``ncs_state`` objects may be stepped concurrently.
 
 Precision. ``real="float"`` generates the controller with ``casadi_real = float`` (the example's plant stays
-double). On the pendulum benchmark (20 s, rollout at m = 50, |u| up to 5.2) the float controller's control
-differs from the double one by at most 2.6e-5 and the plant angle x1 by at most 5.6e-7 rad (CasADi 3.8.2, gcc 12,
-x86-64); ``FLOAT_ACCURACY`` holds these figures and the bounds (4x to 9x larger) that
-``tests/export/test_export_c.py`` checks. The double export reproduces ``loop_rollout`` to
-|du| <= 1e-12 (1 + |u|) at every step (bit-for-bit on this machine).
+double). On the pendulum benchmark (design ffc2606034f7: 20 s, rollout at m = 50, observer poles -100 and -200,
+|u| up to 3.95) the float controller's u differs from the double one by at most 1.6e-3, the plant angle x1 by at
+most 1.8e-5 rad, and the steady-state tracking error is 4.019e-3 instead of 4.001e-3 (CasADi 3.8.2, gcc 12, x86-64).
+The fast observer (L of order 1e4) amplifies the float rounding of the innovation y_m - c^T xi_hat.
+``FLOAT_ACCURACY`` holds these figures and the relative bounds that ``tests/export/test_export_c.py`` checks. The
+double export reproduces ``loop_rollout`` to |du| <= 1e-12 (1 + |u|) at every step (bit for bit on this machine).
 
 The speed-up from CasADi's common-subexpression elimination (``cse=True``, the default) does not change any
 value: the eliminated nodes are identical expressions, so the generated code evaluates the same operations in
@@ -64,6 +65,7 @@ __all__ = [
     "REAL_TYPES",
     "certificate_digest",
     "export_c",
+    "fresh_state_ranges",
     "generated_controller_function",
     "operation_counts",
 ]
@@ -84,13 +86,20 @@ EXPORT_FILES = (
 )
 
 FLOAT_ACCURACY = {
-    "design": "pendulum_design() (rollout, m = 50), 20 s",
-    "measured_max_abs_du": 2.6e-5,
-    "measured_max_abs_dx1": 5.6e-7,
-    "bound_max_abs_du": 1e-4,
-    "bound_max_abs_dx1": 5e-6,
+    "design": "pendulum_design() ffc2606034f7 (rollout, m = 50, f_and_g, observer poles -100, -200), 20 s",
+    "measured_max_abs_du": 1.6e-3,
+    "measured_max_abs_u": 3.95,
+    "measured_max_abs_dx1": 1.8e-5,
+    "measured_max_abs_x1": 0.106,
+    "measured_tracking_double": 4.001e-3,
+    "measured_tracking_float": 4.019e-3,
+    "bound_rel_du": 2e-3,
+    "bound_rel_dx1": 1e-3,
+    "bound_rel_tracking": 0.05,
 }
-"""Float export against the double export on the pendulum benchmark: measured figures and the tested bounds."""
+"""Float export against the double export: figures measured on the pendulum benchmark, and the bounds the tests
+check on any design: max|du| <= bound_rel_du (1 + max|u|), max|dx1| <= bound_rel_dx1 max|x1|, and the steady-state
+tracking error (t >= 10 s) within bound_rel_tracking (relative) of the double export's."""
 
 _TEMPLATE_DIR = Path(__file__).with_name("c")
 _CERT_RADII = ("observer", "prediction", "tracking")
@@ -285,6 +294,32 @@ def operation_counts(fun: ca.Function) -> dict:
     trans = sum(v for k, v in by_op.items() if k not in _ARITH | _COMPARE | _DATA)
     return {"by_op": dict(by_op), "arithmetic": arith, "compare": compare, "transcendental": trans, "data": data,
             "flops": arith + compare + trans}
+
+
+def fresh_state_ranges(fun: ca.Function) -> list[tuple[int, int]]:
+    """``(offset, length)`` ranges of ``state_next`` that the step computes (all else copies an input entry).
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        The SX controller step (``generated_controller_function``).
+
+    Returns
+    -------
+    list of (int, int)
+        Entries outside these ranges are pure copies of an input (the shift-register buffers), hence finite
+        whenever the inputs and the current state are; the wrapper checks only these ranges for NaN/inf.
+    """
+    state_next = fun.call(fun.sx_in())[1]
+    ranges: list[list[int]] = []
+    for i in range(state_next.numel()):
+        if state_next[i].is_symbolic():
+            continue
+        if ranges and ranges[-1][0] + ranges[-1][1] == i:
+            ranges[-1][1] += 1
+        else:
+            ranges.append([i, 1])
+    return [(a, b) for a, b in ranges]
 
 
 def _generate(fun: ca.Function, stem: str, real: str) -> dict[str, str]:
@@ -557,10 +592,12 @@ def _readme(design, real, digest, sizes) -> str:
     if real == "float":
         precision_text = (
             "Single precision (`casadi_real = float`; the example's plant stays double). Measured on ncskit's "
-            "pendulum benchmark (20 s, rollout at m = 50, |u| up to 5.2) against the double export: max |du| = "
-            f"{FLOAT_ACCURACY['measured_max_abs_du']:g}, max |dx1| = {FLOAT_ACCURACY['measured_max_abs_dx1']:g} rad "
-            f"(tested bounds {FLOAT_ACCURACY['bound_max_abs_du']:g} and {FLOAT_ACCURACY['bound_max_abs_dx1']:g}). "
-            "For another design, export it in double as well and compare the two `ncs_example` trajectories.")
+            f"pendulum benchmark ({FLOAT_ACCURACY['design']}) against the double export: max |du| = "
+            f"{FLOAT_ACCURACY['measured_max_abs_du']:g} (|u| up to {FLOAT_ACCURACY['measured_max_abs_u']:g}), "
+            f"max |dx1| = {FLOAT_ACCURACY['measured_max_abs_dx1']:g} rad, steady-state tracking error "
+            f"{FLOAT_ACCURACY['measured_tracking_float']:g} instead of {FLOAT_ACCURACY['measured_tracking_double']:g}. "
+            "A fast observer (large L) amplifies the float rounding of the innovation. For another design, "
+            "export it in double as well and compare the two `ncs_example` trajectories.")
     else:
         precision_text = ("Double precision. Built with `-std=c99` (no floating-point contraction) the example "
                           "reproduces ncskit's `loop_rollout` bit for bit on x86-64 (tested: |du| <= 1e-12 (1 + |u|) "
@@ -652,6 +689,7 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
     fun = generated_controller_function(design, cse=cse)
     lay = controller_layout(design)
     assert fun.nnz_in(3) == lay.size and fun.nnz_out(1) == lay.size
+    fresh = fresh_state_ranges(fun)
     texts = {}
     texts.update(_generate(fun, "controller", real))
     texts.update(_generate(plant_step(design), "plant", "double"))
@@ -672,6 +710,8 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
         "CERTIFICATE": _certificate_block(digest),
         "DESIGN_TOML": "\n".join((" * " + line).rstrip() for line in toml.splitlines()),
         "INITIAL_STATE": ",\n".join("    " + _c_num(v) for v in initial_controller_state(design)),
+        "FRESH_RANGES": ", ".join(f"{{{a}, {b}}}" for a, b in fresh) or "{0, 0}",
+        "N_FRESH_RANGES": str(len(fresh)),
     }
     for name in ("ncs_controller.h", "ncs_controller.c", "main.c"):
         texts[name] = _fill((_TEMPLATE_DIR / name).read_text(), values)

@@ -28,6 +28,13 @@ static const ncs_real ncs_initial_state[NCS_STATE_SIZE] = {
 @INITIAL_STATE@
 };
 
+/* The entries of state_next that the step computes, as {offset, length}. Every other entry is a copy of an input
+ * entry (the shift registers of past controls and model states). The committed state is finite by induction:
+ * the initial state is finite, inputs are checked, and a non-finite result is never committed. So checking
+ * these ranges checks the whole new state. If you write into ncs_state.x yourself, keep it finite. */
+#define NCS_N_FRESH_RANGES @N_FRESH_RANGES@
+static const int ncs_fresh_ranges[NCS_N_FRESH_RANGES > 0 ? NCS_N_FRESH_RANGES : 1][2] = {@FRESH_RANGES@};
+
 static int ncs_finite(ncs_real v)
 {
     return isfinite(v) ? 1 : 0;
@@ -131,9 +138,12 @@ int ncs_step_ex(ncs_state *state, ncs_real y_m, const ncs_real ref[NCS_N + 1], i
     if (!ncs_finite(u_next)) {
         return ncs_reject(state, u, NCS_ERR_NONFINITE);
     }
-    for (i = 0; i < NCS_STATE_SIZE; ++i) {
-        if (!ncs_finite(next[i])) {
-            return ncs_reject(state, u, NCS_ERR_NONFINITE);
+    for (i = 0; i < NCS_N_FRESH_RANGES; ++i) {
+        int j, end = ncs_fresh_ranges[i][0] + ncs_fresh_ranges[i][1];
+        for (j = ncs_fresh_ranges[i][0]; j < end; ++j) {
+            if (!ncs_finite(next[j])) {
+                return ncs_reject(state, u, NCS_ERR_NONFINITE);
+            }
         }
     }
 

@@ -165,6 +165,20 @@ def test_header_constants(exported, design):
     assert design.to_toml().splitlines()[1].strip() in h  # the design itself is in the trailing comment
 
 
+@pytest.mark.parametrize("kind", ["rollout", "smith"])
+def test_fresh_state_ranges_are_the_computed_entries(design, kind):
+    """The wrapper checks only the entries the step computes; the rest of state_next copies input entries."""
+    d = design.with_(predictor={"kind": kind})
+    lay = controller_layout(d)
+    n, m = d.n, d.timing.m
+    want = set(range(lay.slice("W").stop)) | {lay.slice("ubuf").start}  # xi_hat, zeta, W and the new u
+    if kind == "smith":
+        want |= set(range(lay.slice("zbuf").start, lay.slice("zbuf").start + n))  # the new model state z_k
+    got = codegen.fresh_state_ranges(codegen.generated_controller_function(d))
+    assert {i for a, b in got for i in range(a, a + b)} == want and m > 0
+    assert all(a + b < c for (a, b), (c, _) in zip(got, got[1:]))  # sorted, disjoint, merged
+
+
 def test_strict_gcc_build(gcc_build):
     assert gcc_build["exe"].is_file()
 
@@ -270,7 +284,7 @@ def test_sanitizers_fuzz_float(exported_float):
     assert res.stdout.startswith("fuzz ok")
 
 
-def test_float_accuracy(exported_float, c_run):
+def test_float_accuracy(exported_float, c_run, design):
     """casadi_real = float against the double export over the 20 s benchmark, within the documented bounds."""
     res = exported_float
     out = res.directory
@@ -281,8 +295,15 @@ def test_float_accuracy(exported_float, c_run):
     assert res.real == "float" and np.all(f["status"] == 0)
     du = np.max(np.abs(f["u"] - c_run["u"]))
     dx = np.max(np.abs(f["x1"] - c_run["x1"]))
-    assert du <= FLOAT_ACCURACY["bound_max_abs_du"], du
-    assert dx <= FLOAT_ACCURACY["bound_max_abs_dx1"], dx
+    assert du <= FLOAT_ACCURACY["bound_rel_du"] * (1 + np.max(np.abs(c_run["u"]))), du
+    assert dx <= FLOAT_ACCURACY["bound_rel_dx1"] * np.max(np.abs(c_run["x1"])), dx
+    t = c_run["t"]
+    ref = design.reference
+    y_d = ref.offset + ref.amplitude * np.sin(ref.omega * (t - design.timing.T))
+    late = t >= min(10.0, t[-1] / 2)
+    e_double = np.max(np.abs(c_run["x1"] - y_d)[late])
+    e_float = np.max(np.abs(f["x1"] - y_d)[late])
+    assert abs(e_float - e_double) <= FLOAT_ACCURACY["bound_rel_tracking"] * e_double, (e_float, e_double)
     assert du > 0  # it really is single precision
 
 
