@@ -54,6 +54,12 @@ def controller_radius(design, asm, pred):
                 gains=gains.tolist(), lip=lip, Lam_e_p=lamP * pred["r_pP"])
 
 
+def _digest(*values) -> str:
+    import hashlib
+
+    return hashlib.sha256(b"".join(np.asarray(v, float).tobytes() for v in values)).hexdigest()
+
+
 def _phase_ref(design, phi):
     ref = design.reference
     n = design.n
@@ -222,7 +228,7 @@ def saturation_checks(design, asm, ctrl, pred, starts: int = 6, seed: int = 0):
     S[:, 1 + 2 * n:] = W0
     finite = np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.isfinite(ctrl["r_track"])
     if finite and ctrl["r_track"] < 1e3:
-        best, zb = maximize(("sat", design.hash), z, u_raw**2, lo, hi, S, cons_sx, np.zeros(len(cons)))
+        best, zb = maximize(("sat", design.hash, _digest(pred["P"], pred["r_pP"], ctrl["r_track"], ctrl["r_s"])), z, u_raw**2, lo, hi, S, cons_sx, np.zeros(len(cons)))
         u_opt = math.sqrt(max(best, 0.0))
     else:
         u_opt, zb = math.inf, None

@@ -18,6 +18,13 @@ from .optimize import maximize
 __all__ = ["observer_counterexample", "controller_counterexample"]
 
 
+def _digest(*values) -> str:
+    """Key part for the solver cache: the numbers baked into a search's expression."""
+    import hashlib
+
+    return hashlib.sha256(b"".join(np.asarray(v, float).tobytes() for v in values)).hexdigest()
+
+
 def _model_h(design, x, v, W):
     from ncskit.design.model import regressor
 
@@ -30,6 +37,43 @@ def _set_constraint(design, W):
     if ad.projection == "ball":
         return [ca.sumsqr(W - ca.DM(W0)) - ad.radius**2]
     return []
+
+
+def _observer_starts(design, robust, starts, seed, lo, hi):
+    """Starts where a violation would live: xi at the points of largest model error |h - h_hat(W0)| on a
+    coarse grid (and random points), v = +-U, d = +-b_d, W = W0, and e = xi - xi_hat on the boundary of the
+    claimed ultimate ellipsoid e^T P e = level, scaled by 0.5 .. 2."""
+    n = design.n
+    plant = design.plant
+    rng = np.random.default_rng(seed)
+    X = plant.omega.grid(41)
+    U = plant.u_max
+    f0 = np.array(plant.f_function()(X.T)).ravel() - X @ design.gains.A_s[-1, :]
+    g = np.array(plant.g_function()(X.T)).ravel()
+    Phi = design.basis.phi_numpy(X)
+    W0 = design.prior
+    l = design.basis.size
+    errs = []
+    for v in (-U, U):
+        hh = design.adaptation.g_c * v + Phi @ W0[:l]
+        if design.adaptation.learn == "f_and_g":
+            hh = hh + v * (Phi @ W0[l:])
+        errs.append(f0 + g * v - hh)
+    E = np.stack(errs, axis=1)                      # (N, 2)
+    top = np.argsort(np.max(np.abs(E), axis=1))[-max(1, starts // 2):]
+    L = np.linalg.cholesky(np.linalg.inv(robust["P"]))
+    S = []
+    for k in range(starts):
+        j = top[k % len(top)] if k < starts // 2 + starts % 2 else rng.integers(X.shape[0])
+        xi = X[j] if k < starts // 2 + starts % 2 else lo[:n] + rng.uniform(0, 1, n) * (hi[:n] - lo[:n])
+        iv = int(np.argmax(np.abs(E[j])))
+        v = (-U, U)[iv]
+        d = plant.b_d * np.sign(E[j, iv]) if E[j, iv] != 0 else plant.b_d
+        u = rng.standard_normal(n)
+        u /= np.linalg.norm(u)
+        e = math.sqrt(robust["level"]) * rng.uniform(0.5, 2.0) * (L @ u)
+        S.append(np.concatenate([xi, xi - e, [v, d], W0]))
+    return np.array(S)
 
 
 def observer_counterexample(design, robust, starts: int = 10, seed: int = 1):
@@ -58,13 +102,9 @@ def observer_counterexample(design, robust, starts: int = 10, seed: int = 1):
     obj = 2 * ca.mtimes([e.T, Pd, edot]) + alpha * ca.mtimes([e.T, Pd, e]) - beta
     lo = np.concatenate([plant.omega.lo, plant.omega.lo, [-plant.u_max, -plant.b_d], W0 - ad.radius])
     hi = np.concatenate([plant.omega.hi, plant.omega.hi, [plant.u_max, plant.b_d], W0 + ad.radius])
-    rng = np.random.default_rng(seed)
-    S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
-    S[:, 2 * n + 2:] = W0 + (S[:, 2 * n + 2:] - W0) * (0.5 / math.sqrt(p) if ad.projection == "ball" else 1.0)
-    # starts near the diagonal xi_hat = xi (where the ultimate set lives)
-    S[: starts // 2, n:2 * n] = S[: starts // 2, :n] + 0.02 * rng.standard_normal((starts // 2, n))
+    S = _observer_starts(design, robust, starts, seed, lo, hi)
     cons = _set_constraint(design, W)
-    best, zb = maximize(("cx_obs", design.hash), z, obj, lo, hi, S, ca.vertcat(*cons) if cons else None,
+    best, zb = maximize(("cx_obs", design.hash, _digest(P, alpha, beta)), z, obj, lo, hi, S, ca.vertcat(*cons) if cons else None,
                         np.zeros(len(cons)) if cons else None)
     point = {} if zb is None else {"xi": zb[:n].tolist(), "xi_hat": zb[n:2 * n].tolist(), "v": float(zb[2 * n]),
                                    "d": float(zb[2 * n + 1])}
@@ -113,7 +153,7 @@ def controller_counterexample(design, asm, ctrl, pred, starts: int = 10, seed: i
     S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
     S[:, n:2 * n] *= 0.1
     S[:, 2 * n + 2:] = W0
-    best, zb = maximize(("cx_ctl", design.hash), z, obj, lo, hi, S, ca.vertcat(*cons), np.zeros(len(cons)))
+    best, zb = maximize(("cx_ctl", design.hash, _digest(pred["P"], pred["r_pP"], pred["r_p"], B)), z, obj, lo, hi, S, ca.vertcat(*cons), np.zeros(len(cons)))
     point = {} if zb is None else {"x_future": zb[:n].tolist(), "e_p": zb[n:2 * n].tolist(), "phase": float(zb[2 * n])}
     ok = best <= 0
     return make_check(

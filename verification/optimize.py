@@ -16,6 +16,8 @@ IPOPT_OPTS = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt
               "ipopt.tol": 1e-9}
 
 _SOLVERS: dict = {}
+FEAS_TOL = 1e-7
+"""Constraint violation accepted in an IPOPT answer (its own tolerance is 1e-8)."""
 
 
 def maximize(key, z: ca.SX, objective: ca.SX, lbz, ubz, starts, constraints: ca.SX | None = None,
@@ -56,7 +58,7 @@ def maximize(key, z: ca.SX, objective: ca.SX, lbz, ubz, starts, constraints: ca.
     def feasible(zz):
         if fcon is None:
             return True
-        return bool(np.all(np.array(fcon(zz, *pargs)).ravel() <= np.asarray(ubg, float).ravel() + 1e-9))
+        return bool(np.all(np.array(fcon(zz, *pargs)).ravel() <= np.asarray(ubg, float).ravel() + FEAS_TOL))
 
     for z0 in np.atleast_2d(starts):
         z0 = np.clip(z0, lbz, ubz)
