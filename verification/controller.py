@@ -222,12 +222,11 @@ def saturation_checks(design, asm, ctrl, pred, starts: int = 6, seed: int = 0):
     cons_sx = ca.vertcat(*cons)
     lo = np.concatenate([[0.0], -np.full(n, ctrl["r_track"]), -np.full(n, 1e3), wlo])
     hi = np.concatenate([[2 * math.pi], np.full(n, ctrl["r_track"]), np.full(n, 1e3), whi])
-    S = rng.uniform(0, 1, (starts, z.shape[0]))
-    S = lo + S * (hi - lo)
-    S[:, 1 + n:1 + 2 * n] = 0.0
-    S[:, 1 + 2 * n:] = W0
     finite = np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.isfinite(ctrl["r_track"])
     if finite and ctrl["r_track"] < 1e3:
+        S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
+        S[:, 1 + n:1 + 2 * n] = 0.0
+        S[:, 1 + 2 * n:] = W0
         best, zb = maximize(("sat", design.hash, _digest(pred["P"], pred["r_pP"], ctrl["r_track"], ctrl["r_s"])), z, u_raw**2, lo, hi, S, cons_sx, np.zeros(len(cons)))
         u_opt = math.sqrt(max(best, 0.0))
     else:
