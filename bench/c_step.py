@@ -18,8 +18,9 @@ For the pendulum design with the classic Smith predictor and with the rollout (m
    - the **flop-count limit**: flops / measured scalar throughput (every operation, exp included, as one flop);
    - a **cost-model limit**: arithmetic / throughput + (number of exp calls) x (measured time of one exp).
 
-Timings are wall-clock minima over ``repeats`` on a shared machine; the figures go to stdout and, as JSON,
-to ``--out``.
+Timings are process CPU time (``CLOCK_PROCESS_CPUTIME_ID``: time descheduled by other programs on a shared
+machine does not count, their cache pollution does), minima over ``repeats``; the figures go to stdout and, as
+JSON, to ``--out``.
 """
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ DRIVER = r"""
 #include "ncs_controller.h"
 #include "plant.h"
 
-static double now(void) { struct timespec ts; clock_gettime(CLOCK_MONOTONIC, &ts); return ts.tv_sec + 1e-9 * ts.tv_nsec; }
+static double now(void) { struct timespec ts; clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts); return ts.tv_sec + 1e-9 * ts.tv_nsec; }
 
 /* bench_driver calls repeats FILE record|replay
  * record: run this controller's closed loop for `calls` steps, write its inputs (y_m, ref) to FILE, time replay;
@@ -110,7 +111,7 @@ PEAK = r"""
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
-static double now(void) { struct timespec ts; clock_gettime(CLOCK_MONOTONIC, &ts); return ts.tv_sec + 1e-9 * ts.tv_nsec; }
+static double now(void) { struct timespec ts; clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts); return ts.tv_sec + 1e-9 * ts.tv_nsec; }
 /* 8 independent chains in registers; OP is + d or * c. */
 #define CHAINS8(OP) do { a0 = a0 OP; a1 = a1 OP; a2 = a2 OP; a3 = a3 OP; a4 = a4 OP; a5 = a5 OP; a6 = a6 OP; a7 = a7 OP; } while (0)
 int main(int argc, char **argv)

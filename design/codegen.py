@@ -10,8 +10,9 @@ file                   content
                        predictor, control law, input buffer), with the full state vector
 ``plant.c/.h``         ``ncs_plant_step(x, u, d) -> x_next`` (``plant_step(design)``, always double), for the
                        example
-``ncs_controller.h``   fixed-size ``ncs_state``; ``ncs_init``, ``ncs_step``, ``ncs_step_dropped``,
-                       ``ncs_step_ex``; status codes; the design's settings and the certificate digest as constants
+``ncs_controller.h``   fixed-size ``ncs_state`` (double-buffered state vector, ``NCS_STATE_X(&s)``); ``ncs_init``,
+                       ``ncs_step``, ``ncs_step_dropped``, ``ncs_step_ex``; status codes; the design's settings and
+                       the certificate digest as constants
 ``ncs_controller.c``   the wrapper: input checks, the stack work arrays, commit-or-keep state semantics
 ``main.c``             the benchmark loop (controller, both delay lines, plant) printing CSV, one line per step
 ``Makefile``           plain ``make`` builds ``ncs_example`` (honours ``CC``, ``CFLAGS``, ``LDFLAGS``)
@@ -28,6 +29,9 @@ Semantics of the wrapper (``ncs_controller.c``):
   predictor runs open loop; it returns ``NCS_DROPPED`` (> 0, a control was computed).
 - No dynamic allocation and no mutable file-scope data; the CasADi work arrays are sized at generation time and
   live on the stack of ``ncs_step_ex``, so distinct ``ncs_state`` objects may be stepped concurrently.
+- The state is double-buffered in ``ncs_state``: a step writes the other buffer and switches to it only when the
+  step is accepted, so nothing is copied on success and nothing changes on failure. Only the entries that the step
+  computes are checked for NaN/inf (``fresh_state_ranges``); the others are copies of finite entries.
 
 Precision. ``real="float"`` generates the controller with ``casadi_real = float`` (the example's plant stays
 double). On the pendulum benchmark (design ffc2606034f7: 20 s, rollout at m = 50, observer poles -100 and -200,
@@ -552,7 +556,7 @@ h = {h} s, T = {T} s (m = {m}), controller precision **{real}**. Nothing here ne
 
 ```c
 #include "ncs_controller.h"
-ncs_state s;                      /* {state_bytes} bytes; no heap, no globals */
+ncs_state s;                      /* about {state_bytes} bytes (two state buffers); no heap, no globals */
 ncs_real u, ref[NCS_N + 1];       /* ref = (y_d, y_d', ..., y_d^(n)) at t */
 ncs_init(&s);
 /* every NCS_H seconds, with y_m = y(t - T) received over the network: */
@@ -695,9 +699,9 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
     texts.update(_generate(plant_step(design), "plant", "double"))
     rsize = 4 if real == "float" else 8
     n_aux = aux_layout(design.n).size
-    work = (max(1, fun.sz_w()) + lay.size + n_aux + 3) * rsize + (fun.sz_arg() + fun.sz_res()) * 8 \
+    work = (max(1, fun.sz_w()) + n_aux + 3) * rsize + (fun.sz_arg() + fun.sz_res()) * 8 \
         + max(1, fun.sz_iw()) * 8
-    sizes = {"state_bytes": (lay.size + n_aux + 1) * rsize + 3 * 8, "work_bytes": work}
+    sizes = {"state_bytes": (2 * lay.size + n_aux + 1) * rsize + 4 + 3 * 8, "work_bytes": work}
     toml = design.to_toml().replace("*/", "* /")
     values = {
         "NCSKIT_VERSION": __version__,

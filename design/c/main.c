@@ -109,7 +109,7 @@ int main(int argc, char **argv)
 #else
         y_m = y_now;
 #endif
-        for (i = 0; i < NCS_N; ++i) xi_hat[i] = (double)state.x[NCS_STATE_XI_HAT_OFFSET + i];
+        for (i = 0; i < NCS_N; ++i) xi_hat[i] = (double)NCS_STATE_X(&state)[NCS_STATE_XI_HAT_OFFSET + i];
         status = ncs_step_ex(&state, (ncs_real)y_m, ref_c, valid, &u, NULL);
         if (status < 0) {
             fprintf(stderr, "step %ld: %s\n", k, ncs_status_string(status));

@@ -31,7 +31,7 @@ static const ncs_real ncs_initial_state[NCS_STATE_SIZE] = {
 /* The entries of state_next that the step computes, as {offset, length}. Every other entry is a copy of an input
  * entry (the shift registers of past controls and model states). The committed state is finite by induction:
  * the initial state is finite, inputs are checked, and a non-finite result is never committed. So checking
- * these ranges checks the whole new state. If you write into ncs_state.x yourself, keep it finite. */
+ * these ranges checks the whole new state. If you write into NCS_STATE_X(state) yourself, keep it finite. */
 #define NCS_N_FRESH_RANGES @N_FRESH_RANGES@
 static const int ncs_fresh_ranges[NCS_N_FRESH_RANGES > 0 ? NCS_N_FRESH_RANGES : 1][2] = {@FRESH_RANGES@};
 
@@ -47,12 +47,19 @@ static int ncs_reject(ncs_state *state, ncs_real *u, int status)
     return status;
 }
 
+ncs_real *ncs_state_vector(ncs_state *state)
+{
+    return state == NULL ? NULL : NCS_STATE_X(state);
+}
+
 int ncs_init(ncs_state *state)
 {
     if (state == NULL) {
         return NCS_ERR_NULL;
     }
-    memcpy(state->x, ncs_initial_state, sizeof(state->x));
+    memcpy(state->buf[0], ncs_initial_state, sizeof(state->buf[0]));
+    memcpy(state->buf[1], ncs_initial_state, sizeof(state->buf[1]));
+    state->cur = 0;
     memset(state->aux, 0, sizeof(state->aux));
     state->u_last = 0;
     state->steps = 0;
@@ -74,7 +81,7 @@ int ncs_init_estimate(ncs_state *state, const ncs_real xhat0[NCS_N])
     }
     ncs_init(state);
     for (i = 0; i < NCS_N; ++i) {
-        state->x[NCS_STATE_XI_HAT_OFFSET + i] = xhat0[i];
+        NCS_STATE_X(state)[NCS_STATE_XI_HAT_OFFSET + i] = xhat0[i];
     }
 #if NCS_STATE_HAS_ZBUF
     {
@@ -82,7 +89,7 @@ int ncs_init_estimate(ncs_state *state, const ncs_real xhat0[NCS_N])
         int j;
         for (j = 0; j < NCS_STATE_ZBUF_LEN / NCS_N; ++j) {
             for (i = 0; i < NCS_N; ++i) {
-                state->x[NCS_STATE_ZBUF_OFFSET + j * NCS_N + i] = xhat0[i];
+                NCS_STATE_X(state)[NCS_STATE_ZBUF_OFFSET + j * NCS_N + i] = xhat0[i];
             }
         }
     }
@@ -97,11 +104,11 @@ int ncs_step_ex(ncs_state *state, ncs_real y_m, const ncs_real ref[NCS_N + 1], i
     casadi_real *res[NCS_SZ_RES];
     casadi_int iw[NCS_SZ_IW];
     casadi_real w[NCS_SZ_W];
-    casadi_real next[NCS_STATE_SIZE];
     casadi_real aux_next[NCS_AUX_SIZE];
     casadi_real u_next = 0;
     casadi_real valid_in = valid ? 1 : 0;
     casadi_real y_in;
+    casadi_real *next;
     int i, flag;
 
     if (state == NULL || ref == NULL || u == NULL) {
@@ -127,7 +134,8 @@ int ncs_step_ex(ncs_state *state, ncs_real y_m, const ncs_real ref[NCS_N + 1], i
     arg[0] = &y_in;
     arg[1] = ref;
     arg[2] = &valid_in;
-    arg[3] = state->x;
+    next = state->buf[1 - state->cur];
+    arg[3] = NCS_STATE_X(state);
     res[0] = &u_next;
     res[1] = next;
     res[2] = aux_next;
@@ -148,7 +156,7 @@ int ncs_step_ex(ncs_state *state, ncs_real y_m, const ncs_real ref[NCS_N + 1], i
     }
 
     /* Commit. */
-    memcpy(state->x, next, sizeof(state->x));
+    state->cur = 1 - state->cur;
     memcpy(state->aux, aux_next, sizeof(state->aux));
     if (aux != NULL) {
         memcpy(aux, aux_next, sizeof(state->aux));

@@ -14,7 +14,8 @@
  * Properties: no dynamic allocation, no global mutable state (all file-scope data is const), re-entrant and
  * thread-safe for distinct ncs_state objects. CasADi work arrays are sized at generation time and live on the
  * stack of ncs_step_ex (NCS_WORK_BYTES bytes of arrays plus the locals of the generated function). A step
- * either commits a complete new state or, on any error, leaves the state bit-for-bit unchanged.
+ * writes the new state into the struct's second buffer and switches to it only when every check passed:
+ * it either commits a complete new state or, on any error, leaves the state bit-for-bit unchanged.
  */
 #ifndef NCS_CONTROLLER_H
 #define NCS_CONTROLLER_H
@@ -49,13 +50,19 @@ typedef @REAL@ ncs_real;
 /* ---------------------------------------------------------------------------------------------------------- */
 /* Controller state: the full state vector of ncskit's controller_step plus bookkeeping.                     */
 typedef struct ncs_state {
-    ncs_real x[NCS_STATE_SIZE];  /* controller state, layout NCS_STATE_<FIELD>_OFFSET / _LEN above */
+    ncs_real buf[2][NCS_STATE_SIZE]; /* double buffer: buf[cur] is the controller state (layout NCS_STATE_*); a */
+    int cur;                         /* step writes the other buffer and switches only when it commits */
     ncs_real aux[NCS_AUX_SIZE];  /* diagnostics of the last committed step: x_p (n), y_tilde, u_raw, g_hat, f_hat, s */
     ncs_real u_last;             /* last control returned with status >= 0 (held on errors) */
     unsigned long steps;         /* committed steps (NCS_OK or NCS_DROPPED) */
     unsigned long dropped;       /* committed steps in open-loop mode (NCS_DROPPED) */
     unsigned long rejected;      /* calls that returned an error and left the state untouched */
 } ncs_state;
+
+/* The current controller state vector: NCS_STATE_SIZE values, NCS_STATE_<FIELD>_OFFSET / _LEN above.
+ * Read it freely; if you write into it, keep it finite (the wrapper's NaN/inf check relies on that). */
+#define NCS_STATE_X(s) ((s)->buf[(s)->cur])
+ncs_real *ncs_state_vector(ncs_state *state);
 
 /* Reset to the design's initial state (xi_hat = scenario.xhat0, zero filters, W = prior, empty buffers). */
 int ncs_init(ncs_state *state);

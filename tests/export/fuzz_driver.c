@@ -62,18 +62,18 @@ static ncs_real to_real(double v)
     return (ncs_real)v;
 }
 
-static int same_state(const ncs_state *a, const ncs_state *b)
+static int same_state(ncs_state *a, ncs_state *b)
 {
-    return memcmp(a->x, b->x, sizeof(a->x)) == 0 && memcmp(a->aux, b->aux, sizeof(a->aux)) == 0 &&
+    return memcmp(NCS_STATE_X(a), NCS_STATE_X(b), sizeof(a->buf[0])) == 0 && memcmp(a->aux, b->aux, sizeof(a->aux)) == 0 &&
            memcmp(&a->u_last, &b->u_last, sizeof(a->u_last)) == 0 && a->steps == b->steps &&
            a->dropped == b->dropped;
 }
 
-static int finite_state(const ncs_state *s)
+static int finite_state(ncs_state *s)
 {
     int i;
     for (i = 0; i < NCS_STATE_SIZE; ++i) {
-        if (!isfinite(s->x[i])) return 0;
+        if (!isfinite(NCS_STATE_X(s)[i])) return 0;
     }
     return 1;
 }
@@ -135,7 +135,7 @@ int main(int argc, char **argv)
     if (ncs_init_estimate(&s, xhat) != NCS_ERR_MEASUREMENT) FAIL("ncs_init_estimate(NaN)");
     if (ncs_init_estimate(&s, NULL) != NCS_ERR_NULL) FAIL("ncs_init_estimate(NULL)");
     xhat[0] = (ncs_real)0.01;
-    if (ncs_init_estimate(&s, xhat) != NCS_OK || s.x[NCS_STATE_XI_HAT_OFFSET] != xhat[0]) FAIL("ncs_init_estimate");
+    if (ncs_init_estimate(&s, xhat) != NCS_OK || NCS_STATE_X(&s)[NCS_STATE_XI_HAT_OFFSET] != xhat[0]) FAIL("ncs_init_estimate");
     for (status = -6; status <= 2; ++status) {
         if (ncs_status_string(status) == NULL || strlen(ncs_status_string(status)) == 0) FAIL("status string");
     }
