@@ -22,9 +22,10 @@ def run_notebook(path: Path, **params):
     return nb
 
 
-def test_notebooks_exist():
-    names = [p.name for p in ALL]
-    assert names, "no notebooks found"
+def test_one_notebook_per_proof_step():
+    stems = [p.stem for p in ALL]
+    assert stems == ["01_b0_and_kyp", "02_observer_uub", "03_predictor_identity", "04_closed_loop_uub",
+                     "05_code_generation"], stems
 
 
 @pytest.mark.parametrize("path", ALL, ids=[p.stem for p in ALL])
@@ -41,7 +42,10 @@ def test_notebook_runs_and_asserts(path):
 
 
 TAMPERING = [
+    ("01_b0_and_kyp.ipynb", "wrong_b0", "b0 transfer identity fails"),
+    ("02_observer_uub.ipynb", "slow_observer", "gain condition fails"),
     ("03_predictor_identity.ipynb", "flip_sign", "predictor identity"),
+    ("04_closed_loop_uub.ipynb", "shrink_radius", "leaves the certified tube"),
     ("05_code_generation.ipynb", "perturb_initial_state", "C and Python differ"),
 ]
 
