@@ -106,3 +106,24 @@ def test_l1_gain_closed_form():
     assert gains[0] == pytest.approx(0.01, rel=1e-2)
     assert gains[1] == pytest.approx(2 / (10 * np.e), rel=1e-2)
     assert np.all(gains >= [0.01, 2 / (10 * np.e)])  # an upper Riemann sum never under-estimates
+
+
+def test_all_time_observer_bound_numpy(pendulum, cert):
+    """(T9b): the all-time SDP's P satisfies (T8) at the chosen a and bounds V_e at the initial-box vertices."""
+    from itertools import product
+
+    from ncskit.verification.bounded_real import _all_time_lmi
+
+    rob = cert.constants["robust"]
+    asm = cert.constants["assumptions"]
+    g = pendulum.gains
+    A_K = g.A_o + np.outer(g.b, asm["K"])
+    e0 = pendulum.x0 - pendulum.xhat0
+    r0 = pendulum.scenario.initial_radius
+    t, P = _all_time_lmi(A_K, g.b, asm["L_h"], rob["a"], cert.constants["delta_bar"], e0, r0)
+    assert P is not None and np.min(np.linalg.eigvalsh(P)) >= 1 - 1e-7
+    for v in product(*zip(e0 - r0, e0 + r0)):
+        v = np.array(v)
+        assert v @ P @ v <= t * (1 + 1e-9)
+    box = np.sqrt(t) * np.sqrt(np.diag(np.linalg.inv(P)))
+    assert np.all(box <= np.array(rob["box_all"]) * (1 + 1e-6))

@@ -150,3 +150,19 @@ def test_adaptive_lmi_infeasible_for_unstable_A_o():
 
     nu, P = adaptive_lmi(np.array([[1.0, 1.0], [0.0, -1.0]]), np.array([1.0, 1.0]), np.array([1.0, 0.0]), 1.0)
     assert P is None and nu == float("inf")
+
+
+def test_unknown_new_setting_is_not_covered(pendulum):
+    """A settings field added later (a new variant) is covered only at its default value."""
+    from ncskit.design import PredictorSettings
+    from ncskit.verification.coverage import covered_by_proof
+
+    @dataclasses.dataclass(frozen=True)
+    class WithVariant(PredictorSettings):
+        innovation_gain: float = 0.0
+
+    base = dataclasses.replace(pendulum, predictor=WithVariant(kind="rollout", substeps=20))
+    assert covered_by_proof(base).passed
+    new = dataclasses.replace(pendulum, predictor=WithVariant(kind="rollout", substeps=20, innovation_gain=0.5))
+    c = covered_by_proof(new)
+    assert not c.passed and "innovation_gain" in c.explanation
