@@ -35,12 +35,13 @@ from ncskit.simulation.networked import simulate
 
 
 def numpy_loop(design, t_final: float):
-    """The networked loop of ``design`` (rollout predictor, learn f only, box projection) in numpy.
+    """The networked loop of ``design`` (rollout predictor; learn f only or f and g; box or ball) in numpy.
 
     Returns the plant states x_k (N, n) and the controls u_k (N,).
     """
-    assert design.predictor.kind == "rollout" and design.adaptation.learn == "f_only"
-    assert design.adaptation.projection == "box"
+    assert design.predictor.kind == "rollout", "the numpy loop implements the rollout predictor"
+    f_and_g = design.adaptation.learn == "f_and_g"
+    ball = design.adaptation.projection == "ball"
     n, h, m = design.n, design.timing.h, design.timing.m
     q = design.timing.rk4_substeps
     g = design.gains
@@ -63,9 +64,16 @@ def numpy_loop(design, t_final: float):
         z = x - centers
         return np.exp(-(z * z) @ inv2w2)
 
+    nl = centers.shape[0]
+    sgn = plant.g_sign
+
     def nn_rhs(x, v, W):
         out = A_s @ x
-        out[-1] += g_c * v + W @ phi(x)
+        p_ = phi(x)
+        hx = g_c * v + W[:nl] @ p_
+        if f_and_g:
+            hx += v * (W[nl:] @ p_)
+        out[-1] += hx
         return out
 
     def rk4(f, x, dt, nsteps):
@@ -112,17 +120,24 @@ def numpy_loop(design, t_final: float):
         # control law
         e_c = x_p - R[:n, k]
         s = Lam @ e_c
-        g_clip = min(max(g_c, g_lo), g_d)
-        f_hat = W @ phi(x_p) + A_s[-1] @ x_p
+        p_p = phi(x_p)
+        g_raw = g_c + (W[nl:] @ p_p if f_and_g else 0.0)
+        g_clip = sgn * min(max(sgn * g_raw, g_lo), g_d)
+        f_hat = W[:nl] @ p_p + A_s[-1] @ x_p
         shaping = lam @ e_c[1:]
         u = min(max((-f_hat + R[n, k] - shaping - k_gain * s) / g_clip, -u_max), u_max)
         v = ubuf[2 * m - 1]
         # observer, filter, adaptation
         xi_next = rk4(lambda s_: nn_rhs(s_, v, W), xi, h, q) + h * L * y_t
-        psi = phi(xi)
+        p_xi = phi(xi)
+        psi = np.concatenate([p_xi, v * p_xi]) if f_and_g else p_xi
         psi_f = C_N @ zeta
         zeta = zeta + h * (A_N @ zeta + np.outer(B_N, psi))
-        W = np.clip(W + h * gamma * (psi_f * y_t - sigma * (W - W0)), W0 - rad, W0 + rad)
+        W_step = W + h * gamma * (psi_f * y_t - sigma * (W - W0))
+        if ball:
+            W = W0 + (W_step - W0) * (rad / max(np.linalg.norm(W_step - W0), rad))
+        else:
+            W = np.clip(W_step, W0 - rad, W0 + rad)
         xi = xi_next
         ubuf = np.concatenate([[u], ubuf[:-1]])
         # network and plant
@@ -179,6 +194,60 @@ def jitcdde_peer(design, t_final: float, dt_out: float):
     return comp, run, X
 
 
+def package_peer_loop(design, t_final: float):
+    """JiTCDDE's peer loop in the package's machinery: shift registers, ZOH, RK4 over h, compiled mapaccum.
+
+    Same plant (``design.plant_step``), same delayed-state law kappa(x(t - 2T), t - T) with
+    lambda = k = 5, sampled at h: the controller at t_k sees x_{k-m}, its input reaches the
+    plant m samples later. Returns (compile-or-load s, run s, x (N, n)).
+    """
+    import casadi as ca
+
+    from ncskit.design.closed_loop import plant_step
+    from ncskit.simulation.compiled import compile_function
+
+    n, m, h = design.n, design.timing.m, design.timing.h
+    plant = design.plant
+    lam, k_gain = 5.0, 5.0
+    st = ca.SX.sym("st", n + n * m + m)  # x, sensor line of states [x_{k-1}..x_{k-m}], actuator line
+    x = st[:n]
+    xline = ca.reshape(st[n:n + n * m], n, m)
+    uline = st[n + n * m:]
+    r = ca.SX.sym("r", n + 1)
+    d = ca.SX.sym("d")
+    xi = xline[:, m - 1]
+    e = xi - r[:n]
+    s = lam * e[0] + e[1]
+    u = (-plant.f(xi) + r[n] - lam * e[1] - k_gain * s) / plant.g(xi)
+    x_next = plant_step(design)(x, uline[m - 1], d)
+    nxt = ca.vertcat(x_next, x, ca.reshape(xline[:, : m - 1], n * (m - 1), 1), u, uline[: m - 1])
+    step = ca.Function("peer_step", [st, r, d], [nxt, x])
+    N = int(round(t_final / h))
+    K = 2000 if N % 2000 == 0 else N
+    acc = step.mapaccum("peer_acc", K)
+    s0 = ca.MX.sym("s0", st.shape[0])
+    R = ca.MX.sym("R", n + 1, K)
+    D = ca.MX.sym("D", 1, K)
+    S, X = acc(s0, R, D)
+    fun = ca.Function(f"peer_rollout{K}", [s0, R, D], [S[:, -1], X])
+    start = time.perf_counter()
+    comp = compile_function(fun, design.hash)
+    t_comp = time.perf_counter() - start
+    t = np.arange(N) * h
+    # the controller at t_k uses the reference at its own time t_k (as the DDE's kappa(., t - T) does
+    # for the input that lands at t)
+    Rall = design.reference.vector(t, n)
+    Dall = design.scenario.disturbance_samples(t)[None, :]
+    state = np.concatenate([design.x0, np.tile(design.x0, m), np.zeros(m)])
+    start = time.perf_counter()
+    out = []
+    for k in range(0, N, K):
+        state, Xk = comp(state, Rall[:, k:k + K], Dall[:, k:k + K])
+        out.append(Xk.full())
+    run = time.perf_counter() - start
+    return t_comp, run, np.hstack(out).T
+
+
 def _machine() -> str:
     try:
         lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
@@ -233,17 +302,23 @@ def main(argv=None) -> int:
     except ImportError as exc:
         run = float("nan")
         say(f"(c) JiTCDDE not installed ({exc}); pip install 'ncskit[bench]'")
+    pcomp, prun, Xp = package_peer_loop(design, tf)
+    prun = min([prun] + [package_peer_loop(design, tf)[1] for _ in range(2)])
+    say(f"(c') the peer's loop in the package machinery (shift registers, ZOH, RK4 h, compiled mapaccum): "
+        f"{prun:.4f} s (best of 3; compile-or-load {pcomp:.1f} s); final |x1| = {abs(Xp[-1, 0]):.3g}")
     say(f"ratios: numpy / package = {np_time / pkg:.1f}x (target >= 200x: {'met' if np_time / pkg >= 200 else 'MISSED'}); "
         f"JiTCDDE / package = {run / pkg:.2f}x (target > 1: {'met' if run / pkg > 1 else 'MISSED'}); "
-        f"VM / compiled = {vm / pkg:.1f}x")
+        f"VM / compiled = {vm / pkg:.1f}x; same loop: JiTCDDE / package = {run / prun:.1f}x")
     if args.mc:
         from ncskit.simulation.monte_carlo import monte_carlo
 
         monte_carlo(design, 2, t_final=tf, threads=args.threads, progress=False)  # compile/load outside the timing
         mc = monte_carlo(design, args.mc, t_final=tf, threads=args.threads)
+        per_1000 = mc.wall_time / mc.runs * 1000
+        proj = "" if mc.runs == 1000 else f", i.e. {per_1000:.0f} s projected for 1000 runs"
         say(f"Monte Carlo: {mc.runs} runs x {tf:g} s in {mc.wall_time:.1f} s on {args.threads} threads "
-            f"({mc.wall_time / mc.runs * 1e3:.0f} ms per run, {int(mc.diverged.sum())} diverged; target < 30 s: "
-            f"{'met' if mc.wall_time < 30 else 'MISSED'})")
+            f"({mc.wall_time / mc.runs * 1e3:.0f} ms per run{proj}, {int(mc.diverged.sum())} diverged; "
+            f"target 1000 runs < 30 s: {'met' if per_1000 < 30 else 'MISSED'})")
     if args.record:
         path = Path(__file__).with_name("RESULTS.md")
         stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())

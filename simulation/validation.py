@@ -71,6 +71,9 @@ class RadiusCheck:
             return "VIOLATED (never entered)"
         if not self.stays_inside:
             return f"VIOLATED (left at t = {self.exit_time:.4g} s)"
+        if self.entry_time > self.t_ultimate:
+            return (f"holds, but entered only at t = {self.entry_time:.4g} s, inside the ultimate window "
+                    f"t >= {self.t_ultimate:.4g} s: run longer to judge")
         return "holds"
 
     def line(self) -> str:

@@ -44,9 +44,13 @@ def test_monte_carlo_reproducible_threads_and_validation(design, make_certificat
     tr = simulate(design, 1.0, x0=a.x0[0], disturbance=d)
     env = np.max(tr.tracking_norm.reshape(-1, a.stride), axis=1)
     assert np.allclose(env, a.envelopes["tracking"][0], atol=1e-12)
-    worst = {k: np.nanmax(a.envelopes[k][:, a.t >= 0.5]) for k in a.envelopes}
-    ok = validate_monte_carlo(a, make_certificate({k: 2 * v for k, v in worst.items()}))
-    assert all(r.runs_violating == 0 and r.conservatism == pytest.approx(2.0) for r in ok.values())
-    bad = validate_monte_carlo(a, make_certificate({**{k: 2 * v for k, v in worst.items()},
-                                                    "tracking": 0.5 * worst["tracking"]}))
-    assert bad["tracking"].runs_violating >= 1 and "VIOLATED" in bad["tracking"].line()
+    tail = {k: np.nanmax(a.envelopes[k][:, a.t >= 0.5]) for k in a.envelopes}
+    whole = {k: np.nanmax(a.envelopes[k]) for k in a.envelopes}
+    ok = validate_monte_carlo(a, make_certificate({k: 2 * v for k, v in whole.items()}))
+    for k, r in ok.items():
+        assert r.runs_violating == 0 and r.conservatism == pytest.approx(2 * whole[k] / tail[k])
+    floor = np.nanmin(a.envelopes["tracking"][:, a.t >= 0.5])  # every run is outside this at the end
+    bad = validate_monte_carlo(a, make_certificate({**{k: 2 * v for k, v in whole.items()},
+                                                    "tracking": 0.5 * floor}))
+    assert bad["tracking"].runs_violating == a.runs and "VIOLATED" in bad["tracking"].line()
+    assert bad["observer"].runs_violating == 0
