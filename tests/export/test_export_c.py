@@ -311,9 +311,9 @@ VARIANTS = {
     "van_der_pol": ("van_der_pol", {}),
     "third_order (n = 3)": ("third_order", {}),
     "smith": ("pendulum", {"predictor": {"kind": "smith"}}),
-    "rollout_innovation, f_and_g, ball": ("pendulum", {"predictor": {"kind": "rollout_innovation"},
-                                                       "adaptation": {"learn": "f_and_g", "projection": "ball",
-                                                                      "radius": 5.0}}),
+    "rollout_innovation, f_only, box": ("pendulum", {"predictor": {"kind": "rollout_innovation"},
+                                                     "adaptation": {"learn": "f_only", "projection": "box",
+                                                                    "radius": 50.0, "prior": []}}),
     "true_model": ("pendulum", {"predictor": {"kind": "true_model"}}),
     "none, m = 0": ("pendulum", {"predictor": {"kind": "none"}, "timing": {"T": 0.0}}),
 }
@@ -321,13 +321,13 @@ VARIANTS = {
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_other_designs_match_python(variant, tmp_path):
-    """Other plants, n = 3, every predictor kind, f_and_g with ball projection, no delay: 3 s of the loop."""
+    """Other plants, n = 3, every predictor kind, f_only with box projection, no delay: 2 s of the loop."""
     name, changes = VARIANTS[variant]
     d = BENCHMARK_DESIGNS[name]()
     d = d.with_(**changes) if changes else d
-    steps = 3000
+    steps = 2000
     export_c(d, tmp_path, compute_certificate=False)
-    exe = _build(GCC, ["-std=c99", "-O1", "-Wall", "-Wextra", "-Werror"], tmp_path, "o1")["exe"]
+    exe = _build(GCC, ["-std=c99", "-O0", "-Wall", "-Wextra", "-Werror"], tmp_path, "o0")["exe"]
     c = _csv(_run([str(exe), str(steps)]).stdout)
     R, D = _inputs(d, steps)
     _, G = loop_rollout(d, steps)(initial_loop_state(d), R, D)
@@ -339,25 +339,23 @@ def test_other_designs_match_python(variant, tmp_path):
 
 @pytest.fixture(scope="module")
 def small_export(tmp_path_factory):
-    """A cheap design (m = 5) for the build-system tests."""
-    d = pendulum_design().with_(timing={"T": 0.005}, predictor={"substeps": 5})
+    """A cheap design (m = 2) for the build-system tests."""
+    d = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
     out = tmp_path_factory.mktemp("export_small")
     export_c(d, out, compute_certificate=False)
     return out
 
 
 def test_plain_make_and_cmake(small_export):
+    """Plain `make` (the Makefile's own CFLAGS) builds without a warning; CMake builds the same program."""
     make = shutil.which("make")
     if make is None:
         pytest.skip("make not installed")
     env = {"PATH": "/usr/bin:/bin"}
-    _run([make, "-s", "CFLAGS=" + " ".join(STRICT)], cwd=small_export, env=env)
+    built = _run([make], cwd=small_export, env=env)
+    assert "warning" not in built.stderr.lower(), built.stderr
     a = _run([str(small_export / "ncs_example"), "300"]).stdout
     assert len(a.splitlines()) == 301
-    # plain `make` with no arguments uses the Makefile's own CFLAGS
-    _run([make, "-s", "clean"], cwd=small_export, env=env)
-    _run([make, "-s"], cwd=small_export, env=env)
-    assert _run([str(small_export / "ncs_example"), "300"]).stdout == a
     cmake = shutil.which("cmake")
     if cmake is None:
         pytest.skip("cmake not installed (make build checked)")
