@@ -20,8 +20,14 @@ def test_demo_table_and_plots(tmp_path):
         assert label in res.stdout
     assert "max|e|" in res.stdout and "wall" in res.stdout
     assert (tmp_path / "out" / "demo_tracking.png").stat().st_size > 10_000
+    # the certificate, its validation on the run, and the C export built and compared with Python
+    assert "checks pass (PASSED)" in res.stdout
+    assert res.stdout.count("conservatism") == 3
+    assert (tmp_path / "out" / "certificate.json").is_file()
+    assert "the C loop matches Python" in res.stdout and (tmp_path / "out" / "c" / "ncs_example").is_file()
+    assert "notebooks" in res.stdout
     # a second run may replace its own files
-    assert run("demo", str(short), "--out", "out", cwd=tmp_path).returncode == 0
+    assert run("demo", str(short), "--out", "out", "--no-certify", cwd=tmp_path).returncode == 0
 
 
 def test_demo_refuses_foreign_files(tmp_path):
@@ -30,7 +36,7 @@ def test_demo_refuses_foreign_files(tmp_path):
     (out / "demo_tracking.png").write_text("somebody else's file")
     short = tmp_path / "short.toml"
     short.write_text((ROOT / "examples" / "pendulum.toml").read_text().replace("t_final = 20.0", "t_final = 1.0"))
-    res = run("demo", str(short), "--out", "out", cwd=tmp_path)
+    res = run("demo", str(short), "--out", "out", "--no-certify", cwd=tmp_path)
     assert res.returncode != 0
     assert (out / "demo_tracking.png").read_text() == "somebody else's file"
     assert "refusing to overwrite" in res.stderr

@@ -1,4 +1,4 @@
-"""``ncskit demo``: the pendulum benchmark with every predictor, a table and plots."""
+"""``ncskit demo``: the pendulum benchmark with every predictor, the certificate, its validation and the C export."""
 from __future__ import annotations
 
 import sys
@@ -37,8 +37,76 @@ def run(args) -> int:
               f"{m['max_u']:8.3g} {m['wall_time']:9.2f}")
     written = plot_comparison(runs, out, stem="demo_tracking")
     print("\nplots: " + ", ".join(str(p) for p in written))
+    if not args.no_certify:
+        cert = _certificate(design, out)
+        _validation(design, cert, out)
+        _export(design, cert, out)
     _print_notebooks()
     return 0
+
+
+def _certificate(design, out):
+    from ncskit.verification import certify
+
+    cert = certify(design)
+    failed = cert.failed()
+    print(f"\ncertificate: {len(cert.checks) - len(failed)}/{len(cert.checks)} checks pass "
+          f"({'PASSED' if cert.passed else 'FAILED: ' + ', '.join(c.name for c in failed)}), "
+          f"{cert.wall_time:.1f} s")
+    print("  radii: " + ", ".join(f"{k} {cert.radii[k]:.4g}" for k in ("observer", "prediction", "tracking")))
+    path = out.claim("certificate.json")
+    path.write_text(cert.to_json())
+    print(f"  written to {path} (all checks: `ncskit certify FILE`)")
+    return cert
+
+
+def _validation(design, cert, out):
+    from ncskit.simulation.plots import plot_run
+    from ncskit.simulation.report import validation_step
+
+    step = validation_step(design, certificate=cert)
+    print("\ncertificate validation on the simulated run:")
+    for line in step.lines():
+        print("  " + line)
+    written = plot_run(step.trajectory, out, "demo_validation", step.validation)
+    print("  plots: " + ", ".join(str(p) for p in written))
+
+
+def _export(design, cert, out):
+    """Export the controller step as C, build it, and compare its loop with Python for 2 s."""
+    import io
+    import math
+    import shutil
+    import subprocess
+
+    import numpy as np
+
+    from ncskit.design import diag_layout, initial_loop_state, loop_rollout
+    from ncskit.design.codegen import export_c
+
+    result = export_c(design, out.path / "c", certificate=cert, force=out.overwrite)
+    print(f"\nC export: {len(result.files)} files in {result.directory} "
+          f"({result.operations['flops']} flops per controller step)")
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        print("  no C compiler found: build it with `make -C " + str(result.directory) + "`")
+        return
+    build = subprocess.run(["make", "-s", "-C", str(result.directory), f"CC={cc}"], capture_output=True, text=True)
+    if build.returncode != 0:
+        raise ValueError(f"building the C export failed: {build.stderr.strip().splitlines()[-1]}")
+    N = int(round(2.0 / design.timing.h))
+    csv = subprocess.run([str(result.directory / "ncs_example"), str(N)], capture_output=True, text=True, check=True)
+    c = np.genfromtxt(io.StringIO(csv.stdout), delimiter=",", names=True)
+    h, n, ref, sc = design.timing.h, design.n, design.reference, design.scenario
+    t = np.arange(N) * h
+    R = np.array([[ref.amplitude * ref.omega**k * math.sin(ref.omega * tk + k * math.pi / 2) for tk in t]
+                  for k in range(n + 1)])
+    R[0] = R[0] + ref.offset
+    D = np.array([[sc.d_amplitude * math.sin(sc.d_omega * tk) if sc.disturbance == "sine" else 0.0 for tk in t]])
+    _, G = loop_rollout(design, N)(initial_loop_state(design), R, D)
+    u_py = diag_layout(n).get(G.T, "u")[:, 0]
+    worst = float(np.max(np.abs(c["u"] - u_py) / (1 + np.abs(u_py))))
+    print(f"  built with {cc}; the C loop matches Python over {N} steps: max |du|/(1+|u|) = {worst:.2g}")
 
 
 def _print_notebooks() -> None:
@@ -58,4 +126,5 @@ def register(sub) -> None:
     p.add_argument("design", nargs="?", help="design TOML (default: the shipped pendulum design)")
     p.add_argument("--out", default="ncskit-out", help="output directory (default ./ncskit-out)")
     p.add_argument("--force", action="store_true", help="overwrite files that ncskit did not write")
+    p.add_argument("--no-certify", action="store_true", help="skip the certificate, its validation and the C export")
     p.set_defaults(func=run)
