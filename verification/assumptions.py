@@ -95,7 +95,9 @@ def _key(design) -> tuple:
     ad = design.adaptation
     import json
     d = design.to_dict()
-    return json.dumps([d["plant"], d["basis"], d["model"], d["adaptation"]], sort_keys=True)
+    # gamma and sigma do not enter the assumptions
+    ad = {k: v for k, v in d["adaptation"].items() if k not in ("gamma", "sigma")}
+    return json.dumps([d["plant"], d["basis"], d["model"], ad], sort_keys=True)
 
 
 def _plant_functions(design):

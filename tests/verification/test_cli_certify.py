@@ -20,8 +20,13 @@ def test_certify_pendulum_writes_json(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert (tmp_path / "mine.json").read_text() == "keep me"
     assert len(err.strip().splitlines()) == 1 and "--force" in err
-    assert main(["certify", PENDULUM, "--json", "mine.json", "--force", "--starts", "2"]) == 0
-    assert json.loads((tmp_path / "mine.json").read_text())["passed"] is True
+    # --force replaces it (a failing design keeps this test fast; the exit status says it failed)
+    bad = tmp_path / "bad.toml"
+    from ncskit.design import pendulum_design
+
+    bad.write_text(pendulum_design().with_(observer={"filter_roots": [-5.0], "alpha0": 10.0}).to_toml())
+    assert main(["certify", str(bad), "--json", "mine.json", "--force", "--starts", "2"]) == 1
+    assert json.loads((tmp_path / "mine.json").read_text())["passed"] is False
 
 
 def test_failing_design_exits_nonzero(tmp_path, pendulum, capsys):
