@@ -24,7 +24,7 @@ class Check:
     equation : str
         Equation label in docs/theory.md, e.g. ``"(T5)"``.
     relation : str
-        ``"<"``, ``"<="`` or ``">"``: passed means ``value relation threshold`` (plus side conditions).
+        ``"<"``, ``"<="``, ``">"`` or ``">="``: passed means ``value relation threshold`` (plus side conditions).
     data : dict
         Extra numbers (e.g. a counterexample point); JSON-serializable.
     """
@@ -74,7 +74,8 @@ def compare(value: float, threshold: float, relation: str) -> bool:
     """``value relation threshold`` with NaN counted as a failure."""
     if math.isnan(value) or math.isnan(threshold):
         return False
-    return {"<": value < threshold, "<=": value <= threshold, ">": value > threshold}[relation]
+    return {"<": value < threshold, "<=": value <= threshold, ">": value > threshold,
+            ">=": value >= threshold}[relation]
 
 
 def make_check(name, value, threshold, relation, explanation, equation, extra_ok=True, data=None) -> Check:

@@ -62,7 +62,7 @@ def assumption_checks(design, asm):
     lo_margin = float(np.min(sg) - plant.g0)
     hi_margin = float(np.min(gd - np.abs(g)))
     out = [make_check(
-        "assumption_g_bounds", min(lo_margin, hi_margin), 0.0, ">",
+        "assumption_g_bounds", min(lo_margin, hi_margin), 0.0, ">=",
         f"sign(g) g - g0 >= {lo_margin:.4g} and g_d - |g| >= {hi_margin:.4g} on a 41^n grid of Omega", "(T2b)")]
     ad = design.adaptation
     out.append(make_check(

@@ -1,4 +1,5 @@
-"""``ncskit certify FILE [--json OUT] [--force]``: every proof condition as a table; exit 1 when any fails."""
+"""``ncskit certify FILE [--json OUT] [--force] [--rho R1,R2,...]``: every proof condition as a table; exit 1 when any
+fails."""
 from __future__ import annotations
 
 import math
@@ -43,6 +44,19 @@ def run(args) -> int:
     if target is not None:
         target.write_text(cert.to_json())
         print(f"certificate: {target}")
+    if args.rho:
+        from ncskit.verification import radius_curve
+
+        try:
+            rhos = [float(r) for r in args.rho.split(",")]
+        except ValueError:
+            raise ValueError(f"--rho {args.rho!r}: need comma-separated numbers, e.g. 0.001,0.005,0.01") from None
+        print("\nradii vs the ball radius rho (ball around the design's prior):")
+        print(f"{'rho':>8s} {'delta_bar':>10s} {'observer':>10s} {'prediction':>11s} {'tracking':>10s}  verdict")
+        for row in radius_curve(design, rhos, starts=args.starts):
+            verdict = "pass" if row["passed"] else "fails " + ", ".join(row["failed"])
+            print(f"{row['rho']:8.4g} {row['delta_bar']:10.4g} {row['observer']:10.4g} {row['prediction']:11.4g} "
+                  f"{row['tracking']:10.4g}  {verdict}")
     return 0 if cert.passed else 1
 
 
@@ -52,4 +66,5 @@ def register(sub) -> None:
     p.add_argument("--json", metavar="OUT", help="write the certificate as JSON to OUT")
     p.add_argument("--force", action="store_true", help="overwrite OUT even if ncskit did not write it")
     p.add_argument("--starts", type=int, default=10, help="IPOPT starts per counterexample search (default 10)")
+    p.add_argument("--rho", metavar="R1,R2,...", help="also print the radii for these ball radii rho")
     p.set_defaults(func=run)
