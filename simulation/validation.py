@@ -264,8 +264,9 @@ def validate(traj, certificate, t_ultimate: float | None = None, check_hash: boo
         raise ValueError(f"validate: certificate is for design {certificate.design_hash[:12]}, the run is of design "
                          f"{traj.design_hash[:12]}")
     signals = error_signals(traj)
-    if t_ultimate is None:
-        t_ultimate = float(traj.t[0] + (traj.t[-1] - traj.t[0]) / 2)
+    if t_ultimate is None:  # the second half of the horizon [t_0, t_0 + N h)
+        h = float(traj.t[1] - traj.t[0]) if traj.t.size > 1 else 0.0
+        t_ultimate = float(traj.t[0] + traj.t.size * h / 2)
     radii = {}
     for name in RADII:
         if name not in certificate.radii:
