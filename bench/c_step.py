@@ -238,7 +238,7 @@ def main(argv=None) -> int:
     ap.add_argument("--calls", type=int, default=100_000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--cflags", default="-O2", help='optimisation flags, e.g. "-O3 -march=native"')
-    ap.add_argument("--controller-cflags", default="-fno-math-errno",
+    ap.add_argument("--controller-cflags", default="-fno-math-errno -ffp-contract=off",
                     help="extra flags for controller.c only (the export's Makefile default)")
     ap.add_argument("--out", default=None, help="write the figures as JSON here")
     args = ap.parse_args(argv)

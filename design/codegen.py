@@ -15,7 +15,8 @@ file                   content
                        the certificate digest as constants
 ``ncs_controller.c``   the wrapper: input checks, the stack work arrays, commit-or-keep state semantics
 ``main.c``             the benchmark loop (controller, both delay lines, plant) printing CSV, one line per step
-``Makefile``           plain ``make`` builds ``ncs_example`` (honours ``CC``, ``CFLAGS``, ``LDFLAGS``)
+``Makefile``           plain ``make`` builds ``ncs_example`` (honours ``CC``, ``CFLAGS``, ``LDFLAGS``; the generated
+                       files also get ``GENERATED_CFLAGS = -fno-math-errno -ffp-contract=off``)
 ``CMakeLists.txt``     library ``ncs_controller`` and executable ``ncs_example``
 ``README.md``          what the files are, the API, the status codes, the precision of a float export
 =====================  ==========================================================================================
@@ -479,9 +480,12 @@ CC      ?= cc
 AR      ?= ar
 CFLAGS  ?= -std=c99 -O2 -Wall -Wextra
 LDLIBS  ?= -lm
-# Extra flags for controller.c only. -fno-math-errno lets the compiler keep values in registers across the
-# exp() calls (libm then need not set errno); it changes no floating-point result. Set it empty to drop it.
-CONTROLLER_CFLAGS ?= -fno-math-errno
+# Extra flags for the CasADi-generated files (controller.c, plant.c); set it empty to drop them:
+#   -fno-math-errno    the compiler may keep values in registers across exp() calls (libm need not set errno);
+#                      no floating-point result changes;
+#   -ffp-contract=off  no fused multiply-add contraction, so that results equal ncskit's CasADi evaluation bit for
+#                      bit also when CFLAGS enable FMA (e.g. -O2 -march=native without -std=c99).
+GENERATED_CFLAGS ?= -fno-math-errno -ffp-contract=off
 
 CONTROLLER_OBJS = ncs_controller.o controller.o
 EXAMPLE_OBJS    = main.o plant.o $(CONTROLLER_OBJS)
@@ -504,8 +508,9 @@ libncs_controller.a: $(CONTROLLER_OBJS)
 main.o: main.c ncs_controller.h plant.h
 ncs_controller.o: ncs_controller.c ncs_controller.h controller.h
 controller.o: controller.c
-	$(CC) $(CPPFLAGS) $(CFLAGS) $(CONTROLLER_CFLAGS) -c -o $@ controller.c
+\t$(CC) $(CPPFLAGS) $(CFLAGS) $(GENERATED_CFLAGS) -c -o $@ controller.c
 plant.o: plant.c
+\t$(CC) $(CPPFLAGS) $(CFLAGS) $(GENERATED_CFLAGS) -c -o $@ plant.c
 
 run: ncs_example
 \t./ncs_example > trajectory.csv
@@ -524,9 +529,10 @@ set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
 
 add_library(ncs_controller STATIC ncs_controller.c controller.c)
-# As the Makefile: controller.c without errno from libm (faster around exp(); no result changes).
+# As the Makefile's GENERATED_CFLAGS: no errno from libm (faster around exp(), no result changes) and no FMA
+# contraction (results equal ncskit's CasADi evaluation bit for bit).
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(controller.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+  set_source_files_properties(controller.c plant.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 endif()
 target_include_directories(ncs_controller PUBLIC ${{CMAKE_CURRENT_SOURCE_DIR}})
 find_library(NCS_LIBM m)
@@ -603,11 +609,12 @@ def _readme(design, real, digest, sizes) -> str:
             "A fast observer (large L) amplifies the float rounding of the innovation. For another design, "
             "export it in double as well and compare the two `ncs_example` trajectories.")
     else:
-        precision_text = ("Double precision. Built with `-std=c99` (no floating-point contraction) the example "
-                          "reproduces ncskit's `loop_rollout` bit for bit on x86-64 (tested: |du| <= 1e-12 (1 + |u|) "
-                          "at every step), also with `-O3 -march=native`. GNU mode with FMA (`-O2 -march=native` "
-                          "without `-std=c99`) contracts multiply-adds: on the pendulum benchmark that moved u by "
-                          "at most 7e-14. Add `-ffp-contract=off` to keep bit-for-bit agreement there.")
+        precision_text = ("Double precision. Without floating-point contraction (`-std=c99`, or the Makefile's "
+                          "`GENERATED_CFLAGS` `-ffp-contract=off`) the example reproduces ncskit's `loop_rollout` "
+                          "bit for bit on x86-64 (tested: |du| <= 1e-12 (1 + |u|) at every step), also with "
+                          "`-O3 -march=native`. With fused multiply-adds (e.g. `-O2 -march=native` in GNU mode and "
+                          "`GENERATED_CFLAGS=`) u moved by up to 2.3e-12 on the shipped pendulum design (2.1e-12 "
+                          "relative): a different rounding, no less accurate, but no longer bit-identical.")
     from ncskit import __version__
     return _README.format(hash12=design.hash[:12], version=__version__, casadi=ca.__version__,
                           plant=design.plant_settings.name, kind=design.predictor.kind, h=design.timing.h,

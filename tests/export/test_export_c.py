@@ -356,6 +356,10 @@ def test_plain_make_and_cmake(small_export):
     assert "warning" not in built.stderr.lower(), built.stderr
     a = _run([str(small_export / "ncs_example"), "300"]).stdout
     assert len(a.splitlines()) == 301
+    # GNU mode with FMA enabled: GENERATED_CFLAGS (-ffp-contract=off) keeps the results bit for bit
+    _run([make, "-s", "clean"], cwd=small_export, env=env)
+    _run([make, "-s", "CFLAGS=-O2 -march=native"], cwd=small_export, env=env)
+    assert _run([str(small_export / "ncs_example"), "300"]).stdout == a
     cmake = shutil.which("cmake")
     if cmake is None:
         pytest.skip("cmake not installed (make build checked)")
