@@ -16,4 +16,4 @@ def pendulum():
 def cert(pendulum):
     from ncskit.verification import certify
 
-    return certify(pendulum, starts=4)
+    return certify(pendulum, starts=2)

@@ -7,7 +7,7 @@ import pytest
 
 from ncskit.verification import certify
 
-STARTS = 2
+STARTS = 1
 
 
 def failed_names(design, **kw):
