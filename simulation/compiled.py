@@ -61,7 +61,11 @@ def compile_function(fun: ca.Function, key: str, directory: Path | None = None) 
         Cache directory (default ``cache_dir() / "compiled"``).
     """
     directory = Path(directory) if directory is not None else cache_dir() / "compiled"
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError:  # unwritable home: fall back to a per-machine temporary cache
+        directory = Path(tempfile.gettempdir()) / "ncskit-cache" / "compiled"
+        directory.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="ncskit-cg-") as tmp:
         cname = f"{fun.name()}.c"
         cwd = os.getcwd()

@@ -54,3 +54,18 @@ def test_monte_carlo_reproducible_threads_and_validation(design, make_certificat
                                                     "tracking": 0.5 * floor}))
     assert bad["tracking"].runs_violating == a.runs and "VIOLATED" in bad["tracking"].line()
     assert bad["observer"].runs_violating == 0
+
+
+def test_compiled_padding_of_the_last_chunk(design):
+    """N = 1500 with 1000-sample chunks: the padded tail must not change any reported sample."""
+    from ncskit.design import initial_loop_state, loop_rollout
+    from ncskit.simulation.compiled import compiled_rollout
+
+    N = 1500
+    t = np.arange(N) * design.timing.h
+    R, D = design.reference.vector(t, design.n), design.scenario.disturbance_samples(t)[None, :]
+    s0 = initial_loop_state(design)
+    S_vm, G_vm = loop_rollout(design, N)(s0, R, D)
+    S_c, G_c = compiled_rollout(design, N, chunk=1000, with_states=False)(s0, R, D)
+    assert S_c is None and G_c.shape == G_vm.shape
+    assert np.allclose(G_c, G_vm, atol=1e-10, rtol=0)
