@@ -81,8 +81,12 @@ def run(args) -> int:
         mc_backend = "compiled" if args.backend == "auto" else args.backend
         mc = monte_carlo(design, args.mc, t_final=scenario.t_final, seed=scenario.seed, threads=args.threads,
                          backend=mc_backend)
+        dist = mc.disturbance
+        mc_what = (f"x0 uniform in the ball of radius {design.scenario.initial_radius:g} around {list(design.x0)}, "
+                   f"{dist['kind']} disturbance |d| <= {dist['amplitude']:g} (cut-off {dist['omega']:g} rad/s), "
+                   f"one seed per run from seed {scenario.seed}")
         print(f"\nMonte Carlo: {mc.runs} runs ({int(mc.diverged.sum())} diverged), {mc.wall_time:.1f} s wall "
-              f"on {mc.threads} threads ({mc_backend})")
+              f"on {mc.threads} threads ({mc_backend}); {mc_what}")
         arrays["mc/t"] = mc.t
         arrays["mc/x0"] = mc.x0
         arrays["mc/seeds"] = mc.seeds
@@ -101,7 +105,7 @@ def run(args) -> int:
             for line in mc_lines:
                 print("  " + line)
         summary += ["## Monte Carlo", "", f"{mc.runs} runs, {int(mc.diverged.sum())} diverged, "
-                    f"{mc.wall_time:.1f} s on {mc.threads} threads", "", "```", *mc_lines, "```", ""]
+                    f"{mc.wall_time:.1f} s on {mc.threads} threads; {mc_what}", "", "```", *mc_lines, "```", ""]
         written += plot_mc_envelope(mc, out, radii)
 
     npz = out.claim("trajectories.npz")
@@ -130,7 +134,9 @@ def register(sub) -> None:
                    help="disturbance scenario (default: the design's own)")
     p.add_argument("--seed", type=int, default=None, help="scenario and Monte Carlo seed (default: the design's)")
     p.add_argument("--t-final", type=float, default=None, help="horizon in seconds (default: the design's)")
-    p.add_argument("--mc", type=int, default=None, metavar="N", help="also run an N-trajectory Monte Carlo")
+    p.add_argument("--mc", type=int, default=None, metavar="N",
+                   help="also run an N-trajectory Monte Carlo (random x0 in the certified initial ball, bounded "
+                        "band-limited random disturbances, seeded)")
     p.add_argument("--threads", type=int, default=2, help="Monte Carlo threads (CasADi map, default 2)")
     p.add_argument("--certificate", default=None, help="certificate JSON (default: certify the design)")
     p.add_argument("--backend", default="auto", choices=("auto", "vm", "compiled"),
