@@ -139,10 +139,6 @@ def _third_bounds(design, X):
     return out
 
 
-def _hess_norm_max(H) -> float:
-    return float(np.max(np.sqrt(np.sum(H * H, axis=(0, 1)))))
-
-
 def _fit(Phi, target, W0, projection, radius):
     """Least squares W* = argmin ||Phi W - target|| restricted to the projection set around W0.
 

@@ -1,7 +1,6 @@
 """Set containment (T17): the ultimate set and the initial set lie inside Omega; Assumption 3 on Omega."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

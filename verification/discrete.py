@@ -1,7 +1,6 @@
 """Discrete-time conditions for the code that runs at period h (T19): closed_loop.py's update equations."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

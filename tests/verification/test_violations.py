@@ -132,7 +132,6 @@ def test_discrete_filter_unstable():
     from types import SimpleNamespace
 
     from ncskit.design import design_observer
-    from ncskit.verification.assumptions import Assumptions
     from ncskit.verification.discrete import discrete_checks
 
     gains = design_observer(np.array([1.0, 0.2, 0.01]), [-2500.0], 10.0)
@@ -142,7 +141,6 @@ def test_discrete_filter_unstable():
     checks = {c.name: c for c in discrete_checks(design, asm, {"N1": 1 / 2500})}
     assert not checks["discrete_filter_stable"].passed
     assert checks["discrete_filter_stable"].value == pytest.approx(1.5)
-    assert Assumptions  # imported for the type only
 
 
 def test_adaptive_lmi_infeasible_for_unstable_A_o():
