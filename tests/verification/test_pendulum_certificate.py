@@ -71,3 +71,12 @@ def test_digest_and_lyapunov(cert, pendulum):
     assert cs.shape[1] == controller_layout(pendulum).size
     e = xi[1] - pendulum.xhat0
     assert V[1] == pytest.approx(e @ cert.P @ e)
+
+
+def test_shipped_toml_is_the_certified_design(pendulum):
+    from pathlib import Path
+
+    from ncskit.design import load_design
+
+    toml = Path(__file__).resolve().parents[2] / "examples" / "pendulum.toml"
+    assert load_design(toml).hash == pendulum.hash
