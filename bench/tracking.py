@@ -1,0 +1,247 @@
+"""Tracking benchmark (issue 7): every method of the simulation layer on the shipped benchmark plants.
+
+For each plant (``ncskit.design.BENCHMARK_DESIGNS``) and each delay T it prints one table row per method:
+steady-state max and RMS of e = y - y_d(t - T), the ratio of max|e| to the true-model (oracle) predictor, the
+max observer error ||x(t-T) - xi_hat(t)|| and max |u|. Steady state is t >= t_final / 2 of the design's own
+scenario (the run the demo shows). The methods are the simulation layer's baselines
+(``ncskit.simulation.baselines.BASELINES``) plus ``NN (shipped design)``: the design exactly as shipped, which is
+the NN method the machine-readable lines refer to.
+
+Empirical delay margin of a method: the largest T at which it stays bounded over a seeded Monte Carlo
+(``ncskit.simulation.monte_carlo.monte_carlo``, initial states uniform in the design's initial ball, band-limited
+random disturbances with |d| <= b_d). "Bounded" means every run stays finite and is ultimately inside Omega
+around the reference tube: for t >= t_mc / 2, ||x(t) - x_d(t - T)|| <= rho, where rho is the radius of the
+largest ball around every point of the reference tube that fits in Omega. The margin is found by doubling T
+from the design's delay until a failure and then bisecting on a grid of ``--resolution`` seconds (T = m h, the
+rollout keeps the design's sub-step length 2m/substeps samples, so the grid step is adjusted until 2m is a
+multiple of it). Bisection assumes boundedness is monotone in T; the log of every evaluated T is printed.
+
+Machine-readable lines::
+
+    RATIO_TO_TRUE_MODEL <plant> <T> <ratio>     NN (shipped design) max|e| / true model max|e|
+    DELAY_MARGIN_RATIO <plant> <ratio>           NN (shipped design) margin / true model margin
+    DELAY_MARGIN <plant> <method> <T>            every method's margin (">=" prefix: not found below --t-max)
+
+Usage: ``.venv/bin/python bench/tracking.py [--quick] [--plants pendulum,...] [--json FILE]``.
+``--quick`` is the pendulum at T = 50 ms (all methods) with the margins of the NN and the true model only.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+from ncskit.design import BENCHMARK_DESIGNS
+from ncskit.simulation.baselines import BASELINES, baseline_design
+from ncskit.simulation.monte_carlo import monte_carlo
+from ncskit.simulation.networked import simulate
+
+SHIPPED = "NN (shipped design)"
+TRUE = "true model"
+IDEAL = "delay-free ideal"
+
+DELAYS = {"pendulum": (0.02, 0.05, 0.1, 0.2), "van_der_pol": (0.02, 0.05, 0.1), "third_order": (0.02, 0.05, 0.1)}
+QUICK_DELAYS = {"pendulum": (0.05,)}
+
+
+def method_labels() -> list[str]:
+    return [SHIPPED] + [label for label, _ in BASELINES]
+
+
+def method_design(design, label: str):
+    """The design of method ``label`` built from the shipped ``design``."""
+    return design if label == SHIPPED else baseline_design(design, label)
+
+
+def substep_samples(design) -> int:
+    """Samples per rollout sub-step, r = 2m / substeps (5 for the shipped designs)."""
+    m = design.timing.m
+    return max(1, (2 * m) // design.predictor.substeps) if m else 1
+
+
+def at_delay(design, T: float):
+    """``design`` with one-way delay T (a multiple of h), keeping the rollout's sub-step length."""
+    h = design.timing.h
+    r = substep_samples(design)
+    m = int(round(T / h))
+    if m == 0:
+        return design.with_(timing={"T": 0.0})
+    if (2 * m) % r:
+        raise ValueError(f"T = {T!r}: 2T/h = {2 * m} is not a multiple of the sub-step length {r}")
+    return design.with_(timing={"T": m * h}, predictor={"substeps": 2 * m // r})
+
+
+def tube_room(design) -> float:
+    """Radius of the largest ball around every point of the reference tube that fits inside Omega."""
+    n = design.n
+    ref = design.reference
+    bounds = np.array([ref.amplitude * ref.omega**k for k in range(n)])
+    centre = np.zeros(n)
+    centre[0] = ref.offset
+    lo, hi = np.array(design.plant.omega.lo), np.array(design.plant.omega.hi)
+    return float(np.min(np.minimum(hi - (centre + bounds), (centre - bounds) - lo)))
+
+
+def metrics(design, after: float | None = None) -> dict:
+    """Steady-state figures of one run of the design's own scenario (t >= after, default t_final / 2)."""
+    tr = simulate(design)
+    after = tr.t[-1] / 2 if after is None else after
+    mask = tr.t >= after
+    finite = bool(np.all(np.isfinite(tr.x)))
+    inf = float("inf")
+    e = tr.tracking_error[mask]
+    return {
+        "max_tracking": float(np.max(np.abs(e))) if finite else inf,
+        "rms_tracking": float(np.sqrt(np.mean(e**2))) if finite else inf,
+        "max_observer": float(np.nanmax(tr.observer_error[mask])) if finite else inf,
+        "max_u": float(np.max(np.abs(tr.u))) if finite else inf,
+        "wall": tr.wall_time,
+    }
+
+
+def bounded(design, runs: int, t_final: float, seed: int = 0, threads: int = 2) -> tuple[bool, float]:
+    """Seeded Monte Carlo: (every run ultimately inside the tube ball of Omega, worst late tracking norm)."""
+    mc = monte_carlo(design, runs, t_final=t_final, seed=seed, threads=threads, batch=runs, progress=False,
+                     backend="vm")
+    late = mc.t >= t_final / 2
+    env = mc.envelopes["tracking"][:, late]
+    worst = float(np.nanmax(env)) if np.all(np.isfinite(env)) else float("inf")
+    ok = (not bool(np.any(mc.diverged))) and worst <= tube_room(design)
+    return ok, worst
+
+
+def delay_margin(design, runs: int, t_final: float, resolution: float, t_max: float, seed: int = 0,
+                 log=None) -> tuple[float, bool]:
+    """Largest bounded T on the grid (doubling from the design's T, then bisection).
+
+    Returns (margin, found): ``found`` is False when no failure was met up to ``t_max`` (margin >= t_max).
+    """
+    h = design.timing.h
+    r = substep_samples(design)
+    unit = max(1, int(round(resolution / h)))
+    while (2 * unit) % r:
+        unit += 1
+    cache: dict[int, bool] = {}
+
+    def ok(j: int) -> bool:
+        if j not in cache:
+            T = j * unit * h
+            start = time.perf_counter()
+            res, worst = bounded(at_delay(design, T), runs, t_final, seed)
+            cache[j] = res
+            if log is not None:
+                log(f"    T = {T:.3f} s: {'bounded' if res else 'NOT bounded'} (late max ||x - x_d|| = {worst:.3g}, "
+                    f"{time.perf_counter() - start:.0f} s)")
+        return cache[j]
+
+    j_max = max(1, int(math.floor(t_max / (unit * h) + 1e-9)))
+    lo = max(1, int(round(design.timing.T / (unit * h))))
+    if not ok(lo):
+        hi, lo = lo, 0
+    else:
+        hi = min(2 * lo, j_max)
+        while ok(hi):
+            if hi >= j_max:
+                return hi * unit * h, False
+            lo, hi = hi, min(2 * hi, j_max)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo * unit * h, True
+
+
+def fmt_ratio(x: float) -> str:
+    return "inf" if not math.isfinite(x) else f"{x:.3f}"
+
+
+def run(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--quick", action="store_true", help="pendulum at T = 50 ms; margins of NN and true model only")
+    p.add_argument("--plants", default=None, help="comma-separated subset of " + ",".join(BENCHMARK_DESIGNS))
+    p.add_argument("--runs", type=int, default=None, help="Monte Carlo runs per delay (default 4, quick 2)")
+    p.add_argument("--mc-time", type=float, default=None, help="Monte Carlo horizon in s (default 20, quick 10)")
+    p.add_argument("--resolution", type=float, default=None, help="margin grid in s (default 0.01, quick 0.02)")
+    p.add_argument("--t-max", type=float, default=1.0, help="largest delay searched (s)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-margin", action="store_true", help="table only")
+    p.add_argument("--margin-methods", default=None,
+                   help="comma-separated method labels whose margin is searched (default: all; quick: NN and true model)")
+    p.add_argument("--json", default=None, help="also write the numbers to this JSON file")
+    args = p.parse_args(argv)
+    quick = args.quick
+    plants = args.plants.split(",") if args.plants else (["pendulum"] if quick else list(BENCHMARK_DESIGNS))
+    runs = args.runs or (2 if quick else 4)
+    t_mc = args.mc_time or (10.0 if quick else 20.0)
+    res = args.resolution or (0.02 if quick else 0.01)
+    if args.margin_methods:
+        margin_methods = [lab.strip() for lab in args.margin_methods.split(",")]
+        unknown = [lab for lab in margin_methods if lab not in method_labels() or lab == IDEAL]
+        if unknown:
+            raise SystemExit(f"--margin-methods: unknown {unknown}; known: {method_labels()[:1] + method_labels()[2:]}")
+        margin_methods = list(dict.fromkeys([SHIPPED, TRUE] + margin_methods))
+    else:
+        margin_methods = [SHIPPED, TRUE] if quick else [lab for lab in method_labels() if lab != IDEAL]
+    out = {"table": [], "ratios": [], "margins": {}, "margin_ratio": {}, "settings": vars(args)}
+    start = time.perf_counter()
+
+    def log(line: str) -> None:
+        print(line, flush=True)
+
+    for plant in plants:
+        if plant not in BENCHMARK_DESIGNS:
+            raise SystemExit(f"unknown plant {plant!r}; known: {list(BENCHMARK_DESIGNS)}")
+        design = BENCHMARK_DESIGNS[plant]()
+        delays = (QUICK_DELAYS.get(plant, (design.timing.T,)) if quick else DELAYS.get(plant, (design.timing.T,)))
+        log(f"\n== {plant} (design {design.hash[:12]}, shipped T = {design.timing.T * 1e3:g} ms, "
+            f"predictor {design.predictor.kind!r}, learn {design.adaptation.learn!r})")
+        head = (f"{'T [ms]':>7s} {'method':26s} {'max|e|':>10s} {'RMS e':>10s} {'ratio':>8s} {'max obs':>10s} "
+                f"{'max|u|':>8s}")
+        log(f"steady state t >= t_final/2 of the design's scenario, e = y - y_d(t-T); ratio = max|e| / true model")
+        log(head)
+        log("-" * len(head))
+        for T in delays:
+            dT = at_delay(design, T)
+            rows = {label: metrics(method_design(dT, label)) for label in method_labels()}
+            ref = rows[TRUE]["max_tracking"]
+            for label, m in rows.items():
+                ratio = m["max_tracking"] / ref if ref > 0 else float("inf")
+                m["ratio"] = ratio
+                log(f"{T * 1e3:7.0f} {label:26s} {m['max_tracking']:10.4g} {m['rms_tracking']:10.4g} "
+                    f"{fmt_ratio(ratio):>8s} {m['max_observer']:10.4g} {m['max_u']:8.3g}")
+                out["table"].append({"plant": plant, "T": T, "method": label, **m})
+            out["ratios"].append((plant, T, rows[SHIPPED]["ratio"]))
+        for T_ratio in [r for r in out["ratios"] if r[0] == plant]:
+            log(f"RATIO_TO_TRUE_MODEL {plant} {T_ratio[1]:g} {fmt_ratio(T_ratio[2])}")
+        if args.no_margin:
+            continue
+        log(f"\nempirical delay margin ({runs} seeded Monte Carlo runs of {t_mc:g} s per delay, grid {res:g} s, "
+            f"bounded = ultimately within rho = {tube_room(design):.3g} of the tube):")
+        margins = {}
+        for label in margin_methods:
+            log(f"  {label}:")
+            T_m, found = delay_margin(method_design(design, label), runs, t_mc, res, args.t_max, args.seed, log)
+            margins[label] = (T_m, found)
+            log(f"  {label}: margin {'' if found else '>= '}{T_m:.3f} s")
+        out["margins"][plant] = margins
+        for label, (T_m, found) in margins.items():
+            log(f"DELAY_MARGIN {plant} {label.replace(' ', '_')} {'' if found else '>='}{T_m:.3f}")
+        nn, tm = margins[SHIPPED][0], margins[TRUE][0]
+        ratio = nn / tm if tm > 0 else float("inf")
+        out["margin_ratio"][plant] = ratio
+        log(f"DELAY_MARGIN_RATIO {plant} {fmt_ratio(ratio)}")
+    log(f"\ntotal wall time {time.perf_counter() - start:.0f} s")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1, default=str)
+    return out
+
+
+if __name__ == "__main__":
+    run(sys.argv[1:])
