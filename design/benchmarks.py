@@ -12,7 +12,7 @@ import casadi as ca
 
 from .plant_registry import register_plant
 
-__all__ = ["pendulum_design", "van_der_pol_design", "third_order_design", "BENCHMARK_DESIGNS"]
+__all__ = ["pendulum_design", "pendulum_fast_design", "van_der_pol_design", "third_order_design", "BENCHMARK_DESIGNS"]
 
 
 @register_plant("pendulum", defaults={"g_a": 9.8, "m_c": 1.0, "m": 0.1, "l": 0.5, "g_d": 1.5, "g0": 1.15})
@@ -113,7 +113,11 @@ def pendulum_design():
 
 
 def van_der_pol_design():
-    """Van der Pol-type plant, T = 20 ms each way."""
+    """Van der Pol-type plant, T = 20 ms each way.
+
+    A_s from (s+0.1)^2 (so f0 = f + 0.01 x1 + 0.2 x2 is nearly f), g_c = 1.03 (g is in [1, 1.07] on the reference
+    tube), sigma = 1e-5 with gamma = 1e5: tuned with bench/tracking.py (issue 7, bench/RESULTS.md "Tracking").
+    """
     from .design import Design
 
     return Design.from_dict(
@@ -121,10 +125,10 @@ def van_der_pol_design():
             "plant": {"name": "van_der_pol", "u_max": 30.0, "b_d": 0.1, "omega_lo": [-1.5, -2.0], "omega_hi": [1.5, 2.0],
                       "params": {"mu": 1.0, "beta": 0.3, "g_d": 1.35, "g0": 1.0}},
             "timing": {"h": 0.001, "T": 0.02, "rk4_substeps": 1},
-            "model": {"poles": [-2.0, -2.0]},
+            "model": {"poles": [-0.1, -0.1]},
             "basis": {"lo": [-1.5, -2.0], "hi": [1.5, 2.0], "points": [5, 5], "widths": [0.75, 1.0]},
             "observer": {"filter_roots": [-20.0], "alpha0": 40.0},
-            "adaptation": {"learn": "f_only", "g_c": 1.15, "gamma": 1e4, "sigma": 1e-4, "projection": "box", "radius": 50.0},
+            "adaptation": {"learn": "f_only", "g_c": 1.03, "gamma": 1e5, "sigma": 1e-5, "projection": "box", "radius": 50.0},
             "predictor": {"kind": "rollout", "substeps": 20},
             "controller": {"lam": [5.0], "k": 5.0, "g_lo": 0.5},
             "reference": {"amplitude": 0.5, "omega": 1.0},
@@ -135,7 +139,12 @@ def van_der_pol_design():
 
 
 def third_order_design():
-    """Third-order plant (n = 3, N(s) of degree 2), T = 20 ms each way."""
+    """Third-order plant (n = 3, N(s) of degree 2), T = 20 ms each way.
+
+    A_s from (s+0.1)^3, g_c = 2.48 (g = 2 + 0.5 cos x1 near the tube), gamma = 1e7 with sigma = 1e-8: the filtered
+    regressor N(s)^-1 psi is ~300x smaller than psi, so the adaptation gain must be that large (issue 7,
+    bench/RESULTS.md "Tracking").
+    """
     from .design import Design
 
     return Design.from_dict(
@@ -143,10 +152,10 @@ def third_order_design():
             "plant": {"name": "third_order", "u_max": 40.0, "b_d": 0.05, "omega_lo": [-1.0, -1.0, -1.5],
                       "omega_hi": [1.0, 1.0, 1.5], "params": {"a": 1.0, "b": 0.5, "c": 0.3, "g_d": 2.6, "g0": 1.4}},
             "timing": {"h": 0.001, "T": 0.02, "rk4_substeps": 1},
-            "model": {"poles": [-0.5, -0.5, -0.5]},
+            "model": {"poles": [-0.1, -0.1, -0.1]},
             "basis": {"lo": [-1.0, -1.0, -1.5], "hi": [1.0, 1.0, 1.5], "points": [3, 3, 3], "widths": [0.7, 0.7, 1.0]},
             "observer": {"filter_roots": [-15.0, -20.0], "alpha0": 40.0},
-            "adaptation": {"learn": "f_only", "g_c": 2.2, "gamma": 5e3, "sigma": 1e-4, "projection": "box", "radius": 50.0},
+            "adaptation": {"learn": "f_only", "g_c": 2.48, "gamma": 1e7, "sigma": 1e-8, "projection": "box", "radius": 50.0},
             "predictor": {"kind": "rollout", "substeps": 20},
             "controller": {"lam": [4.0, 4.0], "k": 4.0, "g_lo": 1.0},
             "reference": {"amplitude": 0.3, "omega": 1.0},
@@ -154,6 +163,16 @@ def third_order_design():
                          "d_amplitude": 0.05, "d_omega": 2.0, "initial_radius": 0.1},
         }
     )
+
+
+def pendulum_fast_design():
+    """The best-tracking pendulum variant (issue 7): ``pendulum_design()`` with the innovation-held rollout.
+
+    Everything else is the certified design. The held innovation L y~ over the 2T horizon acts as a constant
+    disturbance estimate; it is outside the theorems (``covered_by_proof`` fails for it), so this design is
+    empirical only. Shipped as examples/pendulum_fast.toml; bench/RESULTS.md "Tracking" has its numbers.
+    """
+    return pendulum_design().with_(predictor={"kind": "rollout_innovation"})
 
 
 BENCHMARK_DESIGNS = {"pendulum": pendulum_design, "van_der_pol": van_der_pol_design, "third_order": third_order_design}
