@@ -94,10 +94,10 @@ class RBFBasis:
 
     def _phi_grid(self, x):
         """On a tensor grid the Gaussian factors over coordinates, and the 1-D factors are shared:
-        sum(points) exp calls instead of prod(points) (10 instead of 25 on a 5x5 grid)."""
-        factors = []
-        for j, axis in enumerate(_grid_axes(self.centers, self.grid_shape)):
-            factors.append([ca.exp(-0.5 * ((x[j] - c) / self.widths[j]) ** 2) for c in axis])
+        sum(points) 1-D factors instead of prod(points) exp calls; on a uniform axis the factors
+        come from a two-exp recurrence (``_axis_factors``)."""
+        factors = [_axis_factors(x[j], axis, self.widths[j])
+                   for j, axis in enumerate(_grid_axes(self.centers, self.grid_shape))]
         out = []
         for index in np.ndindex(*self.grid_shape):  # C order, as the centres from meshgrid(ij).ravel()
             term = factors[0][index[0]]
@@ -158,6 +158,42 @@ class RBFBasis:
                     term *= sup_b[k]
             total += term
         return float(min(np.sqrt(total), np.sqrt(self.size) * self.lipschitz_per_node))
+
+
+_Z_CLAMP = 40.0  # exp(-40^2/2) underflows to 0 in double: beyond this every factor is 0 anyway
+
+
+def _axis_factors(xj, axis: np.ndarray, eta: float) -> list:
+    """The 1-D Gaussian factors exp(-z_i^2/2), z_i = (x_j - c_i)/eta, along one grid axis.
+
+    On a uniform axis (step delta = (c_{i+1} - c_i)/eta) the ratio of neighbours is
+    r_i = exp(z_i delta - delta^2/2) and r_{i+1} = r_i q with q = exp(-delta^2), so two exp calls
+    give the whole axis: phi_{i+1} = phi_i r_i. z_0 is clamped to [-40, S + 40] (S the axis span in
+    widths) before the recurrence: outside that range every true factor underflows to 0 and the
+    clamp keeps r_0 finite, so no 0 * inf arises; a NaN passes through. The recurrence is used for
+    delta <= 5 and S <= 20. Its relative error is below 1e-13 plus the conditioning of exp (1e-14
+    times |log phi|); where phi_0 underflows, later factors below 1e-60 may come out as 0.
+    Otherwise each factor is its own exp.
+    """
+    c = np.asarray(axis, dtype=float)
+    steps = np.diff(c) / eta
+    uniform = c.size >= 3 and np.allclose(steps, steps[0], rtol=1e-12, atol=0.0)
+    if not uniform or steps[0] > 5.0 or (c[-1] - c[0]) / eta > 20.0:
+        return [ca.exp(-0.5 * ((xj - ci) / eta) ** 2) for ci in c]
+    delta = float(steps[0])
+    span = (c[-1] - c[0]) / eta
+    z = (xj - c[0]) / eta
+    # if_else rather than fmin/fmax: fmin(NaN, a) = a would hide a NaN state
+    z0 = ca.if_else(z < -_Z_CLAMP, -_Z_CLAMP, ca.if_else(z > span + _Z_CLAMP, span + _Z_CLAMP, z))
+    phi = ca.exp(-0.5 * z0 * z0)
+    r = ca.exp(z0 * delta - 0.5 * delta * delta)
+    q = float(np.exp(-delta * delta))
+    out = [phi]
+    for _ in range(c.size - 1):
+        phi = phi * r
+        r = r * q
+        out.append(phi)
+    return out
 
 
 def _grid_axes(centers: np.ndarray, shape: tuple[int, ...]) -> list[np.ndarray]:

@@ -64,3 +64,36 @@ def test_wrong_input_dimension():
     basis = RBFBasis.grid([0, 0], [1, 1], [2, 2], [0.4, 0.4])
     with pytest.raises(ValueError, match="basis dimension is 2"):
         basis.phi(ca.SX.sym("x", 3))
+
+
+@pytest.mark.parametrize("points,widths", [([7, 5], [0.5, 1.5]), ([3, 3, 3], [0.7, 0.7, 1.0]), ([9], [0.1])])
+def test_grid_recurrence_matches_exact_gaussians_everywhere(points, widths):
+    """The two-exp recurrence equals per-node exps (relative 1e-13, plus the conditioning of exp far out),
+    and stays finite (no 0 * inf) for huge and infinite inputs."""
+    q = len(points)
+    basis = RBFBasis.grid([-1.0] * q, [1.0] * q, points, widths)
+    x = ca.SX.sym("x", q)
+    F = ca.Function("phi", [x], [basis.phi(x)])
+    rng = np.random.default_rng(2)
+    for scale in (0.5, 2.0, 10.0, 100.0, 1e6):
+        for p in rng.uniform(-scale, scale, size=(50, q)):
+            got = np.array(F(p)).ravel()
+            exact = basis.phi_numpy(p)
+            # exp(-a) carries a relative error of a few ulp times a: compare in the log domain
+            # where the first factor of an axis underflows, later ones below 1e-60 may be lost to 0
+            big = exact > 1e-60
+            assert np.all(np.abs(got[~big] - exact[~big]) < 1e-60)
+            err = np.abs(np.log(got[big]) - np.log(exact[big]))
+            assert np.all(err <= 1e-13 + 1e-14 * np.abs(np.log(exact[big]))), err.max()
+    for bad in (np.inf, -np.inf, 1e308):
+        got = np.array(F(np.full(q, bad))).ravel()
+        assert np.all(got == 0.0)
+    assert np.all(np.isnan(np.array(F(np.full(q, np.nan))).ravel()))
+
+
+def test_recurrence_uses_fewer_exps():
+    basis = RBFBasis.grid([-0.6, -1.5], [0.6, 1.5], [7, 5], [0.5, 1.5])
+    x = ca.SX.sym("x", 2)
+    F = ca.Function("phi", [x], [basis.phi(x)])
+    n_exp = sum(1 for i in range(F.n_instructions()) if F.instruction_id(i) == ca.OP_EXP)
+    assert n_exp == 4  # two per axis instead of 7 + 5 (or 35 without the factorisation)
