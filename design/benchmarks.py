@@ -103,7 +103,9 @@ def pendulum_design():
             "observer": {"filter_roots": [-100.0], "alpha0": 200.0},
             "adaptation": {"learn": "f_and_g", "g_c": 1.35, "gamma": 2e3, "sigma": 1e-2, "projection": "ball",
                            "radius": 0.005, "prior": PENDULUM_PRIOR},
-            "predictor": {"kind": "rollout", "substeps": 20},
+            # 5 sub-steps of 20 ms over the 2T = 100 ms horizon: max|e| 0.00401 vs 0.00400 with 20 and
+            # 0.00400 with 100 (bench/RESULTS.md, Tracking), at a quarter of the rollout's cost
+            "predictor": {"kind": "rollout", "substeps": 5},
             "controller": {"lam": [10.0], "k": 10.0, "g_lo": 0.5},
             "reference": {"amplitude": math.pi / 30, "omega": 1.0},
             "scenario": {"t_final": 20.0, "x0": [0.05, 0.0], "xhat0": [0.05, 0.0], "disturbance": "sine",
