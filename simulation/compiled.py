@@ -178,6 +178,16 @@ def rollout_function(design, K: int, with_states: bool = True) -> ca.Function:
     return ca.Function(name, [s0, R, D], [first, G], ["state0", "R", "D"], ["states", "diags"])
 
 
+_ROLLOUTS: dict[tuple, CompiledRollout] = {}
+
+
 def compiled_rollout(design, steps: int, chunk: int = 2000, with_states: bool = True) -> CompiledRollout:
-    """The loop over ``steps`` samples through compiled C (see ``CompiledRollout``)."""
-    return CompiledRollout(design, steps, chunk, with_states)
+    """The loop over ``steps`` samples through compiled C (see ``CompiledRollout``).
+
+    Kept per (design hash, steps, chunk, with_states) in this process, so that repeated runs do not
+    regenerate and re-hash the C source (about 0.2 s for the pendulum) before finding the cached library.
+    """
+    key = (design.hash, int(steps), int(chunk), bool(with_states))
+    if key not in _ROLLOUTS:
+        _ROLLOUTS[key] = CompiledRollout(design, steps, chunk, with_states)
+    return _ROLLOUTS[key]

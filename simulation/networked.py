@@ -124,8 +124,9 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     if not np.all(np.isfinite(D)):
         raise ValueError("disturbance: samples must be finite (no NaN or inf)")
     state0 = initial_loop_state(design, x0, xhat0)
+    rollout = _rollout(design, N, backend, return_states)  # building/loading is not part of the run's time
     start = time.perf_counter()
-    S, G = _rollout(design, N, backend, return_states)(state0, R, D[None, :])
+    S, G = rollout(state0, R, D[None, :])
     wall = time.perf_counter() - start
     lay = diag_layout(n)
     G = G.T
