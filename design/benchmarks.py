@@ -114,11 +114,25 @@ def pendulum_design():
     )
 
 
+# W0 for the Van der Pol design: batch least squares (ncskit.verification.identification.identify_prior) on the
+# simulated identification experiment record_experiment(van_der_pol_design()) (30 s multisine sweep of Omega);
+# tests/tracking/test_tracking.py regenerates it and checks these numbers.
+VAN_DER_POL_PRIOR = [
+    2.065699777189593, 2.4233565780183666, -0.6361377060088488, 1.8950038350528982, -3.015632372031867,
+    -2.5706595954570255, -0.5259070987637288, -0.07040034287082164, -0.06414349269330501, 2.661602147660719,
+    2.9818647376375367, -2.8012287129565743, 2.417337518277762, -2.9279280366676295, 1.6951247445045186,
+    -6.741974378223956, 4.502437449720759, -3.033837350811607, 4.023014741658606, -0.22683701897017153,
+    5.665633148003931, -4.444421881526133, 1.9746855979429763, -3.842081418775398, -1.0394355045548176,
+]
+
+
 def van_der_pol_design():
     """Van der Pol-type plant, T = 20 ms each way.
 
     A_s from (s+0.1)^2 (so f0 = f + 0.01 x1 + 0.2 x2 is nearly f), g_c = 1.03 (g is in [1, 1.07] on the reference
-    tube), sigma = 1e-5 with gamma = 1e5: tuned with bench/tracking.py (issue 7, bench/RESULTS.md "Tracking").
+    tube), sigma = 1e-5 with gamma = 1e5 and the identified prior VAN_DER_POL_PRIOR (the weights start at the
+    batch least-squares fit, so learning only refines): tuned with bench/tracking.py (issue 7, bench/RESULTS.md
+    "Tracking").
     """
     from .design import Design
 
@@ -130,7 +144,8 @@ def van_der_pol_design():
             "model": {"poles": [-0.1, -0.1]},
             "basis": {"lo": [-1.5, -2.0], "hi": [1.5, 2.0], "points": [5, 5], "widths": [0.75, 1.0]},
             "observer": {"filter_roots": [-20.0], "alpha0": 40.0},
-            "adaptation": {"learn": "f_only", "g_c": 1.03, "gamma": 1e5, "sigma": 1e-5, "projection": "box", "radius": 50.0},
+            "adaptation": {"learn": "f_only", "g_c": 1.03, "gamma": 1e5, "sigma": 1e-5, "projection": "box", "radius": 50.0,
+                           "prior": VAN_DER_POL_PRIOR},
             "predictor": {"kind": "rollout", "substeps": 20},
             "controller": {"lam": [5.0], "k": 5.0, "g_lo": 0.5},
             "reference": {"amplitude": 0.5, "omega": 1.0},
@@ -143,7 +158,7 @@ def van_der_pol_design():
 def third_order_design():
     """Third-order plant (n = 3, N(s) of degree 2), T = 20 ms each way.
 
-    A_s from (s+0.1)^3, g_c = 2.48 (g = 2 + 0.5 cos x1 near the tube), gamma = 1e7 with sigma = 1e-8: the filtered
+    A_s from (s+0.1)^3, g_c = 2.48 (g = 2 + 0.5 cos x1 near the tube), gamma = 2e7 with sigma = 1.5e-8: the filtered
     regressor N(s)^-1 psi is ~300x smaller than psi, so the adaptation gain must be that large (issue 7,
     bench/RESULTS.md "Tracking").
     """
@@ -157,7 +172,7 @@ def third_order_design():
             "model": {"poles": [-0.1, -0.1, -0.1]},
             "basis": {"lo": [-1.0, -1.0, -1.5], "hi": [1.0, 1.0, 1.5], "points": [3, 3, 3], "widths": [0.7, 0.7, 1.0]},
             "observer": {"filter_roots": [-15.0, -20.0], "alpha0": 40.0},
-            "adaptation": {"learn": "f_only", "g_c": 2.48, "gamma": 1e7, "sigma": 1e-8, "projection": "box", "radius": 50.0},
+            "adaptation": {"learn": "f_only", "g_c": 2.48, "gamma": 2e7, "sigma": 1.5e-8, "projection": "box", "radius": 50.0},
             "predictor": {"kind": "rollout", "substeps": 20},
             "controller": {"lam": [4.0, 4.0], "k": 4.0, "g_lo": 1.0},
             "reference": {"amplitude": 0.3, "omega": 1.0},

@@ -64,7 +64,7 @@ def test_fast_design_is_not_covered_by_the_proof():
 
 @pytest.mark.parametrize("factory,old", [
     (van_der_pol_design, {"model": {"poles": [-2.0, -2.0]},
-                          "adaptation": {"g_c": 1.15, "gamma": 1e4, "sigma": 1e-4}}),
+                          "adaptation": {"g_c": 1.15, "gamma": 1e4, "sigma": 1e-4, "prior": []}}),
     (third_order_design, {"model": {"poles": [-0.5, -0.5, -0.5]},
                           "adaptation": {"g_c": 2.2, "gamma": 5e3, "sigma": 1e-4}}),
 ])
@@ -111,3 +111,12 @@ def test_delay_margin_bisection_finds_the_last_bounded_grid_point(monkeypatch, t
     assert margin == pytest.approx(expected)
     assert found == (threshold < 1.0)
     assert len(seen) == len(set(seen))  # every delay evaluated once
+
+
+def test_van_der_pol_prior_is_the_identified_one():
+    from ncskit.design.benchmarks import VAN_DER_POL_PRIOR
+    from ncskit.verification.identification import identify_prior, record_experiment
+
+    d = van_der_pol_design()
+    W = identify_prior(d, record_experiment(d))
+    np.testing.assert_allclose(W, VAN_DER_POL_PRIOR, rtol=1e-7, atol=1e-9)
