@@ -48,7 +48,6 @@ def adaptive_theorem(design, asm, robust, filt):
     g = design.gains
     ad = design.adaptation
     gamma, sigma = ad.gamma, ad.sigma
-    n = design.n
     decay = float(-np.max(np.linalg.eigvals(g.A_o).real))
     alpha = min(sigma * gamma, 1.9 * decay)
     checks = []

@@ -154,7 +154,6 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float):
     -------
     dict with a, mu, tau, P, level, r_e (ultimate), r_e_all (all-time), y_e (bound on |c^T e|), V0.
     """
-    best = None
     # golden-section search on log a over (0, a_hi); a_hi below the decay rate of A_K
     a_hi = 0.999 * float(-np.max(np.linalg.eigvals(A_K).real))
     if not np.isfinite(a_hi) or a_hi <= 0:

@@ -2,25 +2,16 @@
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .checks import Check
+from .checks import _num as _f  # JSON-safe float: nan/inf as strings
 
 __all__ = ["Certificate", "CERTIFICATE_FORMAT"]
 
 CERTIFICATE_FORMAT = "ncskit-certificate/1"
-
-
-def _f(v):
-    v = float(v)
-    if math.isnan(v):
-        return "nan"
-    if math.isinf(v):
-        return "inf" if v > 0 else "-inf"
-    return v
 
 
 @dataclass

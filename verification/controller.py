@@ -95,7 +95,6 @@ def _G_sup(design, ec, s_max, pts: int = 31, phases: int = 181) -> float:
     times 2 (sampled), times the half grid steps."""
     n = design.n
     ctl = design.controller
-    ref = design.reference
     plant = design.plant
     e = ca.SX.sym("e", n)
     ph = ca.SX.sym("ph")
@@ -172,11 +171,7 @@ def saturation_checks(design, asm, ctrl, pred, starts: int = 6, seed: int = 0):
         f"sign(g) g_hat in [{g_lo_v:.4g}, {g_hi_v:.4g}] inside the clip interval [{ctl.g_lo:.4g}, {gd_min:.4g}] "
         f"on Omega x set", "(T18b)"))
     # ---- saturation: bound from norms (T18a)
-    ydn = design.reference.derivative_bounds(n)[n]
     lam = np.asarray(ctl.lam, float)
-    box = np.asarray(ctrl["track_box"])
-    ep_box = pred["r_pP"] * np.sqrt(np.diag(np.linalg.inv(pred["P"])))
-    ec = box + ep_box                                   # |e_c,i| <= |eps_i| + |e_p,i|
     # g_hat u_raw = -f_hat(x_p) + y_d^(n) - c_G^T e_c,  c_G = k Lambda + (0, lam_1..lam_{n-1}),  e_c = eps - e_p
     # -f(x_p) = -f(x_d) - theta^T e_c (mean value, theta in the Jacobian box of f), so (T18a)
     # |g_hat u_raw| <= sup_tube |f(x_d) - y_d^(n)| + max_theta [ L1((c_G+theta)^T (sI-A_cl)^-1 b) B
@@ -227,10 +222,10 @@ def saturation_checks(design, asm, ctrl, pred, starts: int = 6, seed: int = 0):
         S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
         S[:, 1 + n:1 + 2 * n] = 0.0
         S[:, 1 + 2 * n:] = W0
-        best, zb = maximize(("sat", design.hash, _digest(pred["P"], pred["r_pP"], ctrl["r_track"], ctrl["r_s"])), z, u_raw**2, lo, hi, S, cons_sx, np.zeros(len(cons)))
+        best, _ = maximize(("sat", design.hash, _digest(pred["P"], pred["r_pP"], ctrl["r_track"], ctrl["r_s"])), z, u_raw**2, lo, hi, S, cons_sx, np.zeros(len(cons)))
         u_opt = math.sqrt(max(best, 0.0))
     else:
-        u_opt, zb = math.inf, None
+        u_opt = math.inf
     checks.append(make_check(
         "saturation_inactive", bound, plant.u_max, "<",
         f"|u_raw| on the ultimate set: norm bound {bound:.4g}, IPOPT maximum {u_opt:.4g}, vs u_max = {plant.u_max:g}",
