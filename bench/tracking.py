@@ -23,7 +23,8 @@ Machine-readable lines::
     DELAY_MARGIN <plant> <method> <T>            every method's margin (">=" prefix: not found below --t-max)
 
 Usage: ``.venv/bin/python bench/tracking.py [--quick] [--plants pendulum,...] [--json FILE]``.
-``--quick`` is the pendulum at T = 50 ms (all methods) with the margins of the NN and the true model only.
+``--quick`` is the pendulum at T = 50 ms (all methods) with the margins of the NN and the true model only, and
+10 s Monte Carlo runs (4 per delay); the full run uses 20 s runs and every method's margin.
 """
 from __future__ import annotations
 
@@ -165,9 +166,9 @@ def run(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="pendulum at T = 50 ms; margins of NN and true model only")
     p.add_argument("--plants", default=None, help="comma-separated subset of " + ",".join(BENCHMARK_DESIGNS))
-    p.add_argument("--runs", type=int, default=None, help="Monte Carlo runs per delay (default 4, quick 2)")
+    p.add_argument("--runs", type=int, default=None, help="Monte Carlo runs per delay (default 4)")
     p.add_argument("--mc-time", type=float, default=None, help="Monte Carlo horizon in s (default 20, quick 10)")
-    p.add_argument("--resolution", type=float, default=None, help="margin grid in s (default 0.01, quick 0.02)")
+    p.add_argument("--resolution", type=float, default=None, help="margin grid in s (default 0.01)")
     p.add_argument("--t-max", type=float, default=1.0, help="largest delay searched (s)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-margin", action="store_true", help="table only")
@@ -177,9 +178,9 @@ def run(argv=None) -> dict:
     args = p.parse_args(argv)
     quick = args.quick
     plants = args.plants.split(",") if args.plants else (["pendulum"] if quick else list(BENCHMARK_DESIGNS))
-    runs = args.runs or (2 if quick else 4)
+    runs = args.runs or 4
     t_mc = args.mc_time or (10.0 if quick else 20.0)
-    res = args.resolution or (0.02 if quick else 0.01)
+    res = args.resolution or 0.01
     if args.margin_methods:
         margin_methods = [lab.strip() for lab in args.margin_methods.split(",")]
         unknown = [lab for lab in margin_methods if lab not in method_labels() or lab == IDEAL]
@@ -235,6 +236,11 @@ def run(argv=None) -> dict:
         nn, tm = margins[SHIPPED][0], margins[TRUE][0]
         ratio = nn / tm if tm > 0 else float("inf")
         out["margin_ratio"][plant] = ratio
+        if not margins[TRUE][1]:
+            log(f"  note: the true model's margin is only known to be >= {tm:.3f} s (raise --t-max), so the ratio "
+                f"below is an upper bound")
+        if not margins[SHIPPED][1]:
+            log(f"  note: the NN's margin is only known to be >= {nn:.3f} s, so the ratio below is a lower bound")
         log(f"DELAY_MARGIN_RATIO {plant} {fmt_ratio(ratio)}")
     log(f"\ntotal wall time {time.perf_counter() - start:.0f} s")
     if args.json:

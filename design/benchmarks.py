@@ -159,8 +159,9 @@ def third_order_design():
     """Third-order plant (n = 3, N(s) of degree 2), T = 20 ms each way.
 
     A_s from (s+0.1)^3, g_c = 2.48 (g = 2 + 0.5 cos x1 near the tube), gamma = 2e7 with sigma = 1.5e-8: the filtered
-    regressor N(s)^-1 psi is ~300x smaller than psi, so the adaptation gain must be that large (issue 7,
-    bench/RESULTS.md "Tracking").
+    regressor N(s)^-1 psi is ~300x smaller than psi, so the adaptation gain must be that large. The predictor is the
+    innovation-held rollout: it beats the plain rollout in tracking and in delay margin on this plant (empirical,
+    outside the theorems; issue 7, bench/RESULTS.md "Tracking").
     """
     from .design import Design
 
@@ -173,7 +174,7 @@ def third_order_design():
             "basis": {"lo": [-1.0, -1.0, -1.5], "hi": [1.0, 1.0, 1.5], "points": [3, 3, 3], "widths": [0.7, 0.7, 1.0]},
             "observer": {"filter_roots": [-15.0, -20.0], "alpha0": 40.0},
             "adaptation": {"learn": "f_only", "g_c": 2.48, "gamma": 2e7, "sigma": 1.5e-8, "projection": "box", "radius": 50.0},
-            "predictor": {"kind": "rollout", "substeps": 20},
+            "predictor": {"kind": "rollout_innovation", "substeps": 20},
             "controller": {"lam": [4.0, 4.0], "k": 4.0, "g_lo": 1.0},
             "reference": {"amplitude": 0.3, "omega": 1.0},
             "scenario": {"t_final": 20.0, "x0": [0.1, 0.0, 0.0], "xhat0": [0.0, 0.0, 0.0], "disturbance": "sine",

@@ -65,7 +65,7 @@ def test_fast_design_is_not_covered_by_the_proof():
 @pytest.mark.parametrize("factory,old", [
     (van_der_pol_design, {"model": {"poles": [-2.0, -2.0]},
                           "adaptation": {"g_c": 1.15, "gamma": 1e4, "sigma": 1e-4, "prior": []}}),
-    (third_order_design, {"model": {"poles": [-0.5, -0.5, -0.5]},
+    (third_order_design, {"model": {"poles": [-0.5, -0.5, -0.5]}, "predictor": {"kind": "rollout"},
                           "adaptation": {"g_c": 2.2, "gamma": 5e3, "sigma": 1e-4}}),
 ])
 def test_retuned_designs_beat_the_old_tuning(factory, old):
@@ -120,3 +120,9 @@ def test_van_der_pol_prior_is_the_identified_one():
     d = van_der_pol_design()
     W = identify_prior(d, record_experiment(d))
     np.testing.assert_allclose(W, VAN_DER_POL_PRIOR, rtol=1e-7, atol=1e-9)
+
+
+def test_third_order_held_innovation_beats_plain_rollout():
+    d = third_order_design()
+    assert d.predictor.kind == "rollout_innovation"
+    assert _late_max(d, 8.0, 5.0) < _late_max(d.with_(predictor={"kind": "rollout"}), 8.0, 5.0)
