@@ -27,6 +27,8 @@ notebooks: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[bench]'
 	$(PY) bench/speed.py
+	$(PY) bench/c_step.py
+	$(PY) bench/tracking.py --quick
 
 clean:
 	rm -rf $(VENV) build *.egg-info ncskit-out
