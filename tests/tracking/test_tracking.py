@@ -126,3 +126,13 @@ def test_third_order_held_innovation_beats_plain_rollout():
     d = third_order_design()
     assert d.predictor.kind == "rollout_innovation"
     assert _late_max(d, 8.0, 5.0) < _late_max(d.with_(predictor={"kind": "rollout"}), 8.0, 5.0)
+
+
+def test_monte_carlo_boundedness_separates_compensation_from_none():
+    # the margin criterion on real runs: at T = 0.1 s the NN rollout stays in the tube ball, no compensation falls
+    bench = _bench()
+    d = bench.at_delay(pendulum_design(), 0.1)
+    ok_nn, worst_nn = bench.bounded(d, runs=2, t_final=4.0, threads=1)
+    ok_none, worst_none = bench.bounded(d.with_(predictor={"kind": "none"}), runs=2, t_final=4.0, threads=1)
+    assert ok_nn and worst_nn < 0.1 * bench.tube_room(d)
+    assert not ok_none and worst_none > bench.tube_room(d)
