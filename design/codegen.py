@@ -35,9 +35,10 @@ Semantics of the wrapper (``ncs_controller.c``):
   computes are checked for NaN/inf (``fresh_state_ranges``); the others are copies of finite entries.
 
 Precision. ``real="float"`` generates the controller with ``casadi_real = float`` (the example's plant stays
-double). On the pendulum benchmark (design ffc2606034f7: 20 s, rollout at m = 50, observer poles -100 and -200,
-|u| up to 3.95) the float controller's u differs from the double one by at most 1.6e-3, the plant angle x1 by at
-most 1.8e-5 rad, and the steady-state tracking error is 4.019e-3 instead of 4.001e-3 (CasADi 3.8.2, gcc 12, x86-64).
+double). On the pendulum benchmark (design 21b86ded42f0: 20 s, rollout at m = 50 in 5 sub-steps, observer poles
+-100 and -200, |u| up to 3.95) the float controller's u differs from the double one by at most 1.6e-3, the plant
+angle x1 by at most 1.8e-5 rad, and the steady-state tracking error is 4.025e-3 instead of 4.006e-3 (CasADi 3.8.2,
+gcc 12, x86-64; the tracking figures here use y_d(t - T) at the example's sample times, t >= 10 s).
 The fast observer (L of order 1e4) amplifies the float rounding of the innovation y_m - c^T xi_hat.
 ``FLOAT_ACCURACY`` holds these figures and the relative bounds that ``tests/export/test_export_c.py`` checks. The
 double export reproduces ``loop_rollout`` to |du| <= 1e-12 (1 + |u|) at every step (bit for bit on this machine).
@@ -91,13 +92,13 @@ EXPORT_FILES = (
 )
 
 FLOAT_ACCURACY = {
-    "design": "pendulum_design() ffc2606034f7 (rollout, m = 50, f_and_g, observer poles -100, -200), 20 s",
+    "design": "pendulum_design() 21b86ded42f0 (rollout in 5 sub-steps, m = 50, f_and_g, observer poles -100, -200), 20 s",
     "measured_max_abs_du": 1.6e-3,
     "measured_max_abs_u": 3.95,
     "measured_max_abs_dx1": 1.8e-5,
     "measured_max_abs_x1": 0.106,
-    "measured_tracking_double": 4.001e-3,
-    "measured_tracking_float": 4.019e-3,
+    "measured_tracking_double": 4.006e-3,
+    "measured_tracking_float": 4.025e-3,
     "bound_rel_du": 2e-3,
     "bound_rel_dx1": 1e-3,
     "bound_rel_tracking": 0.05,
