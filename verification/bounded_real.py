@@ -89,7 +89,21 @@ def _radius_lmi(A_K, b, L_h, a):
     if P.value is None or mu.value is None:
         return math.inf, None, None
     Pv = 0.5 * (P.value + P.value.T)
-    tv, mv = float(tau.value), float(mu.value)
+    found = _recheck_t8(A_K, bb, L_h, a, Pv, float(tau.value), float(mu.value))
+    if found is None:
+        return math.inf, None, None
+    tv, mv = found
+    return mv, Pv, tv
+
+
+def _recheck_t8(A_K, bb, L_h, a, Pv, tv, mv):
+    """Re-check (T8) for the solver's P with numpy eigenvalues; where rounding leaves it slightly
+    indefinite, raise mu and tau (the conservative direction: a larger radius) up to 80 times.
+
+    Returns (tau, mu) that pass, or None.
+    """
+    n = A_K.shape[0]
+    z = np.zeros((1, 1))
     for _ in range(80):
         Mv = np.block([
             [A_K.T @ Pv + Pv @ A_K + 2 * a * Pv + tv * L_h**2 * np.eye(n), Pv @ bb, Pv @ bb],
@@ -97,10 +111,10 @@ def _radius_lmi(A_K, b, L_h, a):
             [bb.T @ Pv, z, -np.array([[mv]])],
         ])
         if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
-            return mv, Pv, tv
+            return tv, mv
         mv = mv * (1 + 1e-4) + 1e-12
         tv = tv * (1 + 1e-6) + 1e-12
-    return math.inf, None, None
+    return None
 
 
 def _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0):
@@ -127,19 +141,10 @@ def _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0):
     if P.value is None:
         return math.inf, None
     Pv = 0.5 * (P.value + P.value.T)
-    tv, mv = float(tau.value), float(mu.value)
-    for _ in range(80):
-        Mv = np.block([
-            [A_K.T @ Pv + Pv @ A_K + 2 * a * Pv + tv * L_h**2 * np.eye(n), Pv @ bb, Pv @ bb],
-            [bb.T @ Pv, -np.array([[tv]]), z],
-            [bb.T @ Pv, z, -np.array([[mv]])],
-        ])
-        if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
-            break
-        mv = mv * (1 + 1e-4) + 1e-12
-        tv = tv * (1 + 1e-6) + 1e-12
-    else:
+    found = _recheck_t8(A_K, bb, L_h, a, Pv, float(tau.value), float(mu.value))
+    if found is None:
         return math.inf, None
+    _, mv = found
     t_ok = max(mv * delta_bar**2 / (2 * a), max(float(v @ Pv @ v) for v in verts))
     return t_ok, Pv
 
