@@ -269,6 +269,7 @@ def main(argv=None) -> int:
     ap.add_argument("--numpy-seconds", type=float, default=20.0, help="horizon of the numpy loop (scaled to t-final)")
     ap.add_argument("--mc", type=int, default=1000, help="Monte Carlo runs (0 skips)")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--processes", type=int, default=2, help="Monte Carlo worker processes (forked)")
     ap.add_argument("--record", action="store_true", help="append the figures to bench/RESULTS.md")
     args = ap.parse_args(argv)
     design = pendulum_design()
@@ -313,10 +314,10 @@ def main(argv=None) -> int:
         from ncskit.simulation.monte_carlo import monte_carlo
 
         monte_carlo(design, 2, t_final=tf, threads=args.threads, progress=False)  # compile/load outside the timing
-        mc = monte_carlo(design, args.mc, t_final=tf, threads=args.threads)
+        mc = monte_carlo(design, args.mc, t_final=tf, threads=args.threads, processes=args.processes)
         per_1000 = mc.wall_time / mc.runs * 1000
         proj = "" if mc.runs == 1000 else f", i.e. {per_1000:.0f} s projected for 1000 runs"
-        say(f"Monte Carlo: {mc.runs} runs x {tf:g} s in {mc.wall_time:.1f} s on {args.threads} threads "
+        say(f"Monte Carlo: {mc.runs} runs x {tf:g} s in {mc.wall_time:.1f} s on {args.threads} threads x {args.processes} processes "
             f"({mc.wall_time / mc.runs * 1e3:.0f} ms per run{proj}, {int(mc.diverged.sum())} diverged; "
             f"target 1000 runs < 30 s: {'met' if per_1000 < 30 else 'MISSED'})")
     if args.record:

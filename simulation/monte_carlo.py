@@ -77,7 +77,7 @@ def _run_function(design, K, backend):
 
 def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, disturbance: Disturbance | None = None,
                 x0_radius: float | None = None, threads: int = 2, batch: int = 50, chunk: int = 1000, stride: int = 10,
-                progress: bool = True, backend: str = "compiled") -> MonteCarloResult:
+                progress: bool = True, backend: str = "compiled", processes: int = 1) -> MonteCarloResult:
     """Simulate ``runs`` trajectories with random initial states and disturbances.
 
     Parameters
@@ -104,11 +104,18 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     progress : bool
         tqdm bar on stderr.
     backend : {"compiled", "vm"}
+    processes : int
+        Forked worker processes, each simulating a contiguous block of runs (CasADi's thread map gives
+        no speed-up in this build). Every run keeps its initial state and seed: the result is the same
+        for any number of processes.
     """
     if int(runs) != runs or runs < 1:
         raise ValueError(f"runs = {runs!r}: need an integer >= 1")
     if chunk % stride:
         raise ValueError(f"chunk = {chunk} must be a multiple of stride = {stride}")
+    if int(processes) != processes or processes < 1:
+        raise ValueError(f"processes = {processes!r}: need an integer >= 1")
+    processes = int(processes)
     runs = int(runs)
     h, T, n, m = design.timing.h, design.timing.T, design.n, design.timing.m
     t_final = design.scenario.t_final if t_final is None else float(t_final)
@@ -125,19 +132,59 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     R = np.zeros((n + 1, total))
     R[:, :N] = design.reference.vector(t, n)
     xd = design.reference.vector(t - T, n)[:n].T  # (N, n)
-    lay = diag_layout(n)
-    sx, si, sp = lay.slice("x"), lay.slice("xi_hat"), lay.slice("x_p")
     W = -(-N // stride)
-    env = {name: np.full((runs, W), np.nan) for name in RADII}
-    diverged = np.zeros(runs, dtype=bool)
-    base = _run_function(design, K, backend)
-    mapped = {}
+    job = _Job(design, N, K, total, stride, W, m, R, xd, disturbance, threads, batch, backend)
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=runs, desc=f"monte carlo ({threads} threads)", unit="run", file=sys.stderr)
+        bar = tqdm(total=runs, desc=f"monte carlo ({threads} threads, {processes} processes)", unit="run",
+                   file=sys.stderr)
     start = time.perf_counter()
+    if processes == 1 or runs < 2:
+        env, diverged = _run_block(job, x0s, seeds, bar)
+    else:
+        env, diverged = _run_in_processes(job, x0s, seeds, processes, bar)
+    wall = time.perf_counter() - start
+    if bar is not None:
+        bar.close()
+    return MonteCarloResult(design_hash=design.hash, t=np.arange(W) * stride * h, stride=stride, h=h, x0=x0s,
+                            seeds=seeds, envelopes=env, diverged=diverged, wall_time=wall, threads=threads,
+                            backend=backend, disturbance=disturbance.to_dict())
+
+
+@dataclass(frozen=True)
+class _Job:
+    """What every block of runs shares (built once in the parent; inherited by forked workers)."""
+
+    design: object
+    N: int
+    K: int
+    total: int
+    stride: int
+    W: int
+    m: int
+    R: np.ndarray
+    xd: np.ndarray
+    disturbance: Disturbance
+    threads: int
+    batch: int
+    backend: str
+
+
+def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
+    """Simulate the runs with initial states ``x0s`` and disturbance seeds ``seeds``: windowed envelopes, divergence."""
+    design, N, K, total, stride, W, m = job.design, job.N, job.K, job.total, job.stride, job.W, job.m
+    R, xd, disturbance, threads, batch = job.R, job.xd, job.disturbance, job.threads, job.batch
+    n = design.n
+    t = np.arange(N) * design.timing.h
+    lay = diag_layout(n)
+    sx, si, sp = lay.slice("x"), lay.slice("xi_hat"), lay.slice("x_p")
+    runs = len(seeds)
+    env = {name: np.full((runs, W), np.nan) for name in RADII}
+    diverged = np.zeros(runs, dtype=bool)
+    base = _run_function(design, K, job.backend)
+    mapped = {}
     for b0 in range(0, runs, batch):
         B = min(batch, runs - b0)
         if B not in mapped:
@@ -170,12 +217,45 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
         for name, e in (("observer", obs), ("prediction", pred), ("tracking", track)):
             e = np.where(np.isnan(e), np.nan, np.where(np.isfinite(e), e, np.inf))
             env[name][b0:b0 + B] = _window_max(e, stride, W)
-    wall = time.perf_counter() - start
-    if bar is not None:
-        bar.close()
-    return MonteCarloResult(design_hash=design.hash, t=np.arange(W) * stride * h, stride=stride, h=h, x0=x0s,
-                            seeds=seeds, envelopes=env, diverged=diverged, wall_time=wall, threads=threads,
-                            backend=backend, disturbance=disturbance.to_dict())
+    return env, diverged
+
+
+_FORKED: dict = {}
+
+
+def _block_worker(index: int):
+    job, blocks = _FORKED["job"], _FORKED["blocks"]
+    x0s, seeds = blocks[index]
+    return index, _run_block(job, x0s, seeds)
+
+
+def _run_in_processes(job: _Job, x0s, seeds, processes: int, bar=None):
+    """The same blocks in ``processes`` forked workers (CasADi's thread map does not run in parallel here).
+
+    Each run keeps its own initial state and seed, so the result equals the serial one run for run.
+    """
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    # compile or load once in the parent, so that the workers find the library in the cache
+    _run_function(job.design, job.K, job.backend)
+    parts = np.array_split(np.arange(len(seeds)), min(processes, len(seeds)))
+    _FORKED["job"] = job
+    _FORKED["blocks"] = [(x0s[p], seeds[p]) for p in parts]
+    env = {name: np.full((len(seeds), job.W), np.nan) for name in RADII}
+    diverged = np.zeros(len(seeds), dtype=bool)
+    try:
+        with ProcessPoolExecutor(max_workers=len(parts), mp_context=mp.get_context("fork")) as pool:
+            for index, (e, dv) in pool.map(_block_worker, range(len(parts))):
+                rows = parts[index]
+                for name in RADII:
+                    env[name][rows] = e[name]
+                diverged[rows] = dv
+                if bar is not None:
+                    bar.update(len(rows))
+    finally:
+        _FORKED.clear()
+    return env, diverged
 
 
 def _window_max(e: np.ndarray, stride: int, W: int) -> np.ndarray:

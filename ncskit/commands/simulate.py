@@ -79,7 +79,7 @@ def run(args) -> int:
 
         mc_backend = "compiled" if args.backend == "auto" else args.backend
         mc = monte_carlo(design, args.mc, t_final=scenario.t_final, seed=scenario.seed, threads=args.threads,
-                         backend=mc_backend)
+                         backend=mc_backend, processes=args.processes)
         dist = mc.disturbance
         mc_what = (f"x0 uniform in the ball of radius {design.scenario.initial_radius:g} around {list(design.x0)}, "
                    f"{dist['kind']} disturbance |d| <= {dist['amplitude']:g} (cut-off {dist['omega']:g} rad/s), "
@@ -137,6 +137,7 @@ def register(sub) -> None:
                    help="also run an N-trajectory Monte Carlo (random x0 in the certified initial ball, bounded "
                         "band-limited random disturbances, seeded)")
     p.add_argument("--threads", type=int, default=2, help="Monte Carlo threads (CasADi map, default 2)")
+    p.add_argument("--processes", type=int, default=1, help="Monte Carlo worker processes (forked, default 1)")
     p.add_argument("--certificate", default=None, help="certificate JSON (default: certify the design)")
     p.add_argument("--backend", default="auto", choices=("auto", "vm", "compiled"),
                    help="auto: CasADi VM for single runs, compiled C for the Monte Carlo")

@@ -35,6 +35,12 @@ def test_monte_carlo_reproducible_threads_and_validation(design, make_certificat
         assert np.array_equal(a.envelopes[name], b.envelopes[name], equal_nan=True)
     assert np.array_equal(a.x0, b.x0) and not np.any(a.diverged)
     assert np.all(np.linalg.norm(a.x0 - design.x0, axis=1) <= design.scenario.initial_radius + 1e-15)
+    p = monte_carlo(design, 5, threads=1, processes=2, **kw)  # forked workers: the same ensemble run for run
+    for name in a.envelopes:
+        assert np.array_equal(a.envelopes[name], p.envelopes[name], equal_nan=True)
+    assert np.array_equal(a.x0, p.x0) and np.array_equal(a.seeds, p.seeds) and np.array_equal(a.diverged, p.diverged)
+    with pytest.raises(ValueError, match="processes"):
+        monte_carlo(design, 5, processes=0, **kw)
     c = monte_carlo(design, 5, threads=2, **{**kw, "seed": 6})
     assert not np.array_equal(c.x0, a.x0)
     # first run equals a single simulate with the same initial state and disturbance
