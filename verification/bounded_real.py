@@ -72,6 +72,17 @@ def gain_condition(A_o, b, K, L_h):
         data={"hinf_sdp": g_sdp, "hinf_sweep": g_sweep, "A_K_hurwitz": hurwitz}), A_K
 
 
+def _t8_matrix(A_K, bb, L_h, a, P, tau, mu):
+    """The 3x3-block matrix of (T8) in the cvxpy variables P, tau, mu (must be <= 0)."""
+    n = A_K.shape[0]
+    z = np.zeros((1, 1))
+    return cp.bmat([
+        [A_K.T @ P + P @ A_K + 2 * a * P + tau * L_h**2 * np.eye(n), P @ bb, P @ bb],
+        [bb.T @ P, -cp.reshape(tau, (1, 1), order="F"), z],
+        [bb.T @ P, z, -cp.reshape(mu, (1, 1), order="F")],
+    ])
+
+
 def _radius_lmi(A_K, b, L_h, a):
     """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P) re-checked, or (inf, None)."""
     n = A_K.shape[0]
@@ -79,12 +90,7 @@ def _radius_lmi(A_K, b, L_h, a):
     tau = cp.Variable(nonneg=True)
     mu = cp.Variable(nonneg=True)
     bb = b.reshape(n, 1)
-    z = np.zeros((1, 1))
-    M = cp.bmat([
-        [A_K.T @ P + P @ A_K + 2 * a * P + tau * L_h**2 * np.eye(n), P @ bb, P @ bb],
-        [bb.T @ P, -cp.reshape(tau, (1, 1), order="F"), z],
-        [bb.T @ P, z, -cp.reshape(mu, (1, 1), order="F")],
-    ])
+    M = _t8_matrix(A_K, bb, L_h, a, P, tau, mu)
     solve(cp.Problem(cp.Minimize(mu + 1e-9 * cp.trace(P)), [M << 0, P >> np.eye(n)]))
     if P.value is None or mu.value is None:
         return math.inf, None, None
@@ -126,12 +132,7 @@ def _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0):
     mu = cp.Variable(nonneg=True)
     t = cp.Variable()
     bb = b.reshape(n, 1)
-    z = np.zeros((1, 1))
-    M = cp.bmat([
-        [A_K.T @ P + P @ A_K + 2 * a * P + tau * L_h**2 * np.eye(n), P @ bb, P @ bb],
-        [bb.T @ P, -cp.reshape(tau, (1, 1), order="F"), z],
-        [bb.T @ P, z, -cp.reshape(mu, (1, 1), order="F")],
-    ])
+    M = _t8_matrix(A_K, bb, L_h, a, P, tau, mu)
     from .predictor import box_vertices
 
     verts = box_vertices(e0_vec - r0, e0_vec + r0)
