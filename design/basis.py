@@ -94,10 +94,14 @@ class RBFBasis:
 
     def _phi_grid(self, x):
         """On a tensor grid the Gaussian factors over coordinates, and the 1-D factors are shared:
-        sum(points) 1-D factors instead of prod(points) exp calls; on a uniform axis the factors
-        come from a two-exp recurrence (``_axis_factors``)."""
-        factors = [_axis_factors(x[j], axis, self.widths[j])
-                   for j, axis in enumerate(_grid_axes(self.centers, self.grid_shape))]
+        sum(points) 1-D factors instead of prod(points) exp calls; on uniform axes they come from
+        the ratio form (``_ratio_parts``, 1 + q exp calls) or a per-axis recurrence."""
+        if self._ratio_axes is not None:
+            base, powers = self._ratio_parts(x)
+            factors = [[q * r for q, r in zip(Q, pw)] for Q, pw in zip(self._ratio_constants, powers)]
+            factors[0] = [base * f for f in factors[0]]
+        else:
+            factors = self._axis_factor_lists(x)
         out = []
         for index in np.ndindex(*self.grid_shape):  # C order, as the centres from meshgrid(ij).ravel()
             term = factors[0][index[0]]
@@ -105,6 +109,115 @@ class RBFBasis:
                 term = term * factors[j][index[j]]
             out.append(term)
         return ca.vertcat(*out)
+
+    def _axis_factor_lists(self, x) -> list:
+        axes = _grid_axes(self.centers, self.grid_shape)
+        return [_axis_factors(x[j], axis, self.widths[j]) for j, axis in enumerate(axes)]
+
+    @cached_property
+    def _ratio_axes(self):
+        """Per axis (c_0, eta, delta, S) when every axis admits the ratio form, else None.
+
+        The ratio form: with z_j = (x_j - c_0j)/eta_j (widths from the first centre), delta_j the
+        centre spacing and S_j the span in widths,
+
+            Phi_i(x) = B(x) prod_j Q_j[i_j] r_j(x)^i_j,   B = exp(-|z|^2/2),
+            r_j = exp(delta_j z_j - delta_j^2/2),         Q_j[i] = exp(-i (i - 1) delta_j^2 / 2),
+
+        which is exact algebra (the exponents add up to -|z - c_i|^2/2). The argument of r_j is
+        clamped from above at z_j = S_j + 40, which keeps every power r_j^i <= exp(S_j (S_j + 40));
+        the form is used when those products stay below exp(600). Where the clamp acts, B is below
+        exp(-(S_j + 40)^2/2) and the product, like every true Phi_i, is 0 to double precision.
+        B is computed from the unclamped z, so a NaN input gives NaN.
+        """
+        if self.grid_shape is None:
+            return None
+        out = []
+        for axis, eta in zip(_grid_axes(self.centers, self.grid_shape), self.widths):
+            u = _uniform_axis(axis, eta)
+            if u is None:
+                return None
+            out.append((float(axis[0]), float(eta), u[0], u[1]))
+        if sum(S * (S + _Z_CLAMP) for *_, S in out) >= 600.0:
+            return None
+        return tuple(out)
+
+    @cached_property
+    def _ratio_constants(self) -> list:
+        """Q_j[i] = exp(-i (i - 1) delta_j^2 / 2) per axis (the ratio form of ``_ratio_axes``)."""
+        return [[float(np.exp(-0.5 * i * (i - 1) * delta * delta)) for i in range(p)]
+                for (_, _, delta, _), p in zip(self._ratio_axes, self.grid_shape)]
+
+    def _ratio_parts(self, x):
+        """``(B, [[r_j^0, r_j^1, ...] per axis])`` of the ratio form (``_ratio_axes``)."""
+        zs, powers = [], []
+        for j, ((c0, eta, delta, span), p) in enumerate(zip(self._ratio_axes, self.grid_shape)):
+            zs.append((x[j] - c0) * (1.0 / eta))
+            # r_j = exp(a x_j + b) with the clamp on x_j: the shortest path into exp (the loop step
+            # is latency-bound along its RK4 stages); fmin drops a NaN here, B below keeps it
+            a = delta / eta
+            x_hi = c0 + eta * (span + _Z_CLAMP)
+            r = ca.exp(a * ca.fmin(x[j], x_hi) - (a * c0 + 0.5 * delta * delta))
+            powers.append(_powers(r, p))
+        return ca.exp(-0.5 * _tree_sum([z * z for z in zs])), powers
+
+    def fold_weights(self, weights):
+        """Weights with the constants Q of the ratio form folded in, for ``weighted_sum(..., folded=True)``.
+
+        A caller that contracts the same weights at many points (the RK4 stages of the rollout)
+        folds them once. Off the ratio form the weights come back unchanged.
+        """
+        if self._ratio_axes is None:
+            return weights
+        Q = self._ratio_constants[0]
+        for Qj in self._ratio_constants[1:]:
+            Q = np.multiply.outer(Q, Qj)
+        return weights * ca.DM(np.ravel(Q))
+
+    def weighted_sum(self, weights, x, folded: bool = False):
+        """``weights^T Phi(x)`` without forming Phi when the centres are a tensor grid.
+
+        On a grid Phi is the outer product of the 1-D factor vectors, so the sum is a tensor
+        contraction: the weights, reshaped to the grid (C order), are contracted with the factors of
+        the last axis, then of the one before, and so on: for the 7 x 5 pendulum basis 42
+        multiply-adds instead of 35 products plus a 35-term dot product. In the ratio form
+        (``_ratio_axes``) the factors are powers of r_j (1 + q exp calls, 3 for the pendulum), the
+        constants Q sit in the weights (``fold_weights``) and B multiplies the first axis's powers.
+        The value equals ``weights @ Phi`` to rounding. Off a grid, or for numbers, it is the plain
+        dot product.
+
+        Parameters
+        ----------
+        weights : SX/MX column or array of length ``size``
+        x : SX/MX column or array of length ``dim``
+        folded : bool
+            ``weights`` already went through ``fold_weights``.
+        """
+        if not isinstance(x, (ca.SX, ca.MX, ca.DM)):
+            if folded:
+                raise ValueError("weighted_sum: folded weights need a symbolic x")
+            return float(np.dot(np.asarray(weights, dtype=float).ravel(), self.phi_numpy(x)))
+        if weights.shape[0] != self.size:
+            raise ValueError(f"weights have length {weights.shape[0]}, basis size is {self.size}")
+        if self.grid_shape is None:
+            return ca.dot(weights, self.phi(x))
+        if x.shape[0] != self.dim:
+            raise ValueError(f"basis input has length {x.shape[0]}, basis dimension is {self.dim}")
+        base = None
+        if self._ratio_axes is not None:
+            base, factors = self._ratio_parts(x)
+            if not folded:
+                weights = self.fold_weights(weights)
+        else:
+            factors = self._axis_factor_lists(x)
+        if base is not None:
+            # B times the first axis's powers runs beside the inner contraction, off its critical path
+            factors = [[base * f for f in factors[0]]] + factors[1:]
+        terms = [weights[i] for i in range(self.size)]
+        for j in reversed(range(self.dim)):
+            p, f = self.grid_shape[j], factors[j]
+            terms = [_tree_sum([terms[k * p + i] * f[i] for i in range(p)]) for k in range(len(terms) // p)]
+        return terms[0]
 
     def phi_numpy(self, x) -> np.ndarray:
         """Phi at points ``x`` of shape (q,) -> (l,) or (N, q) -> (N, l)."""
@@ -163,37 +276,74 @@ class RBFBasis:
 _Z_CLAMP = 40.0  # exp(-40^2/2) underflows to 0 in double: beyond this every factor is 0 anyway
 
 
+def _uniform_axis(axis: np.ndarray, eta: float):
+    """(delta, span) in widths when the recurrence applies (uniform, >= 3 points, delta <= 5, span <= 20)."""
+    c = np.asarray(axis, dtype=float)
+    steps = np.diff(c) / eta
+    uniform = c.size >= 3 and np.allclose(steps, steps[0], rtol=1e-12, atol=0.0)
+    if not uniform or steps[0] > 5.0 or (c[-1] - c[0]) / eta > 20.0:
+        return None
+    return float(steps[0]), float((c[-1] - c[0]) / eta)
+
+
+def _clamped_z(xj, c0: float, eta: float, span: float):
+    """z = (x_j - c_0)/eta clamped from above to span + 40 (an if_else, not fmin, so NaN passes)."""
+    z = (xj - c0) / eta
+    return ca.if_else(z > span + _Z_CLAMP, span + _Z_CLAMP, z)
+
+
+def _powers(r, count: int) -> list:
+    """[1, r, r^2, ..., r^(count-1)] by squaring (dependency depth log2(count))."""
+    out = [1.0, r][:count]
+    for i in range(2, count):
+        out.append(out[i // 2] * out[i - i // 2])
+    return out
+
+
+def _ratio_chain(z0, delta: float, count: int, first):
+    """first * prod_{k<i} r_k for i = 0..count-1, with r_0 = exp(z0 delta - delta^2/2), r_{k+1} = r_k e^{-delta^2}."""
+    r = ca.exp(z0 * delta - 0.5 * delta * delta)
+    q = float(np.exp(-delta * delta))
+    out = [first]
+    value = first
+    for i in range(count - 1):
+        value = value * r
+        if i < count - 2:
+            r = r * q
+        out.append(value)
+    return out
+
+
 def _axis_factors(xj, axis: np.ndarray, eta: float) -> list:
     """The 1-D Gaussian factors exp(-z_i^2/2), z_i = (x_j - c_i)/eta, along one grid axis.
 
     On a uniform axis (step delta = (c_{i+1} - c_i)/eta) the ratio of neighbours is
     r_i = exp(z_i delta - delta^2/2) and r_{i+1} = r_i q with q = exp(-delta^2), so two exp calls
-    give the whole axis: phi_{i+1} = phi_i r_i. z_0 is clamped to [-40, S + 40] (S the axis span in
-    widths) before the recurrence: outside that range every true factor underflows to 0 and the
-    clamp keeps r_0 finite, so no 0 * inf arises; a NaN passes through. The recurrence is used for
-    delta <= 5 and S <= 20. Its relative error is below 1e-13 plus the conditioning of exp (1e-14
-    times |log phi|); where phi_0 underflows, later factors below 1e-60 may come out as 0.
+    give the whole axis: phi_{i+1} = phi_i r_i. z_0 is clamped from above to S + 40 (S the axis span
+    in widths) before the recurrence: beyond it every true factor underflows to 0 and the clamp
+    keeps r_0 finite, so no 0 * inf arises. Below the axis no clamp is needed: there phi_0 and r_0
+    both fall to 0 (z = -inf gives 0 * 0), and the true factors decrease along the axis. The clamp
+    is an if_else, not fmin, so that a NaN passes through. The recurrence is used for delta <= 5
+    and S <= 20. Its relative error is below 1e-13 plus the conditioning of exp (1e-14 times
+    |log phi|); where phi_0 underflows, later factors below 1e-60 may come out as 0.
     Otherwise each factor is its own exp.
     """
     c = np.asarray(axis, dtype=float)
-    steps = np.diff(c) / eta
-    uniform = c.size >= 3 and np.allclose(steps, steps[0], rtol=1e-12, atol=0.0)
-    if not uniform or steps[0] > 5.0 or (c[-1] - c[0]) / eta > 20.0:
+    u = _uniform_axis(c, eta)
+    if u is None:
         return [ca.exp(-0.5 * ((xj - ci) / eta) ** 2) for ci in c]
-    delta = float(steps[0])
-    span = (c[-1] - c[0]) / eta
-    z = (xj - c[0]) / eta
-    # if_else rather than fmin/fmax: fmin(NaN, a) = a would hide a NaN state
-    z0 = ca.if_else(z < -_Z_CLAMP, -_Z_CLAMP, ca.if_else(z > span + _Z_CLAMP, span + _Z_CLAMP, z))
-    phi = ca.exp(-0.5 * z0 * z0)
-    r = ca.exp(z0 * delta - 0.5 * delta * delta)
-    q = float(np.exp(-delta * delta))
-    out = [phi]
-    for _ in range(c.size - 1):
-        phi = phi * r
-        r = r * q
-        out.append(phi)
-    return out
+    delta, span = u
+    z0 = _clamped_z(xj, float(c[0]), eta, span)
+    return _ratio_chain(z0, delta, c.size, ca.exp(-0.5 * z0 * z0))
+
+
+def _tree_sum(terms: list):
+    """Pairwise sum: a dependency chain of log2(len) additions instead of len - 1 (the loop step is
+    latency-bound, so this shortens its critical path)."""
+    while len(terms) > 1:
+        pairs = [terms[i] + terms[i + 1] for i in range(0, len(terms) - 1, 2)]
+        terms = pairs + ([terms[-1]] if len(terms) % 2 else [])
+    return terms[0]
 
 
 def _grid_axes(centers: np.ndarray, shape: tuple[int, ...]) -> list[np.ndarray]:

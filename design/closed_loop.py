@@ -87,8 +87,8 @@ def _control_law(design, model, x_p, r):
     return u, u_raw, g_clip, f_hat, s
 
 
-def _rollout(design, rhs, z0, u_chrono, extra=None):
-    """Integrate ``rhs`` over the 2m stored samples in ``predictor.substeps`` steps."""
+def _rollout(design, model, z0, u_chrono, extra=None):
+    """Integrate ``model`` over the 2m stored samples in ``predictor.substeps`` steps."""
     m2 = len(u_chrono)
     if m2 == 0:
         return z0
@@ -98,10 +98,8 @@ def _rollout(design, rhs, z0, u_chrono, extra=None):
     z = z0
     for j in range(steps):
         u_bar = sum(u_chrono[j * r:(j + 1) * r]) / r
-        if extra is None:
-            f = lambda x, u_bar=u_bar: rhs(x, u_bar)
-        else:
-            f = lambda x, u_bar=u_bar: rhs(x, u_bar) + extra
+        held = model.held(u_bar)
+        f = held if extra is None else (lambda x, held=held: held(x) + extra)
         z = rk4(f, z, r * h, design.timing.rk4_substeps)
     return z
 
@@ -130,9 +128,9 @@ def _build_controller_step(design) -> ca.Function:
 
     u_chrono = [ubuf[i] for i in reversed(range(2 * m))]  # u_{k-2m}, ..., u_{k-1}
     if kind in ("rollout", "true_model"):
-        x_p = _rollout(design, model.rhs, xi, u_chrono)
+        x_p = _rollout(design, model, xi, u_chrono)
     elif kind == "rollout_innovation":
-        x_p = _rollout(design, model.rhs, xi, u_chrono, extra=L * y_tilde)
+        x_p = _rollout(design, model, xi, u_chrono, extra=L * y_tilde)
     elif kind == "smith":
         zbuf = ca.reshape(lay.get(state, "zbuf"), n, 2 * m + 1)
         x_p = zbuf[:, 0] + xi - zbuf[:, 2 * m]
@@ -142,24 +140,31 @@ def _build_controller_step(design) -> ca.Function:
     u, u_raw, g_clip, f_hat, s = _control_law(design, model, x_p, r)
     v = ubuf[2 * m - 1] if m > 0 else u
 
-    xi_next = rk4(lambda x: model.rhs(x, v), xi, h, q) + h * L * y_tilde
-    psi = regressor(design, xi, v)
+    xi_next = rk4(model.held(v), xi, h, q) + h * L * y_tilde
+    # the filter and the adaptation law of the docstring, with the constants folded:
+    # zeta <- (I + h A_N) zeta + (h B_N) psi^T, where (h B_N) psi^T = [h B_N Phi^T, (h B_N v) Phi^T];
+    # W - W0 <- (1 - h gamma sigma)(W - W0) + (h gamma y~) psi_f, psi_f = C_N zeta; then the projection
+    step = h * ad.gamma
     if n > 1:
-        A_N, B_N, C_N = ca.DM(g.A_N), ca.DM(g.B_N), ca.DM(g.C_N).T
-        psi_f = ca.mtimes(C_N, zeta).T
-        zeta_next = zeta + h * (ca.mtimes(A_N, zeta) + ca.mtimes(B_N, psi.T))
+        A_bar, B_bar = ca.DM(np.eye(n - 1) + h * g.A_N), ca.DM(h * g.B_N)
+        C_N = ca.DM(g.C_N).T
+        learn_drive = ca.mtimes((step * y_tilde) * C_N, zeta).T
+        phi_t = design.basis.phi(xi).T
+        drive = ca.mtimes(B_bar, phi_t)
+        if ad.learn == "f_and_g":
+            drive = ca.horzcat(drive, ca.mtimes(B_bar * v, phi_t))
+        zeta_next = ca.mtimes(A_bar, zeta) + drive
     else:
-        psi_f = psi
+        learn_drive = (step * y_tilde) * regressor(design, xi, v)
     if kind == "true_model":
         W_next = W
     else:
         W0 = ca.DM(design.prior)
-        W_step = W + h * ad.gamma * (psi_f * y_tilde - ad.sigma * (W - W0))
+        dW = (1.0 - step * ad.sigma) * (W - W0) + learn_drive
         if ad.projection == "box":
-            W_next = _sat(W_step, W0 - ad.radius, W0 + ad.radius)
+            W_next = W0 + _sat(dW, -ad.radius, ad.radius)
         else:
-            dist = ca.norm_2(W_step - W0)
-            W_next = W0 + (W_step - W0) * (ad.radius / ca.fmax(dist, ad.radius))
+            W_next = W0 + dW * (ad.radius / ca.fmax(ca.norm_2(dW), ad.radius))
 
     parts = [xi_next]
     if n > 1:
@@ -168,11 +173,12 @@ def _build_controller_step(design) -> ca.Function:
     if m > 0:
         parts.append(ca.vertcat(u, ubuf[: 2 * m - 1]))
     if kind == "smith":
-        z_next = rk4(lambda x: model.rhs(x, u), zbuf[:, 0], h, q)
+        z_next = rk4(model.held(u), zbuf[:, 0], h, q)
         parts.append(ca.vertcat(z_next, ca.reshape(zbuf[:, : 2 * m], n * 2 * m, 1)))
     state_next = ca.vertcat(*parts)
     aux = ca.vertcat(x_p, y_tilde, u_raw, g_clip, f_hat, s)
     assert state_next.shape[0] == lay.size and aux.shape[0] == aux_layout(n).size
+    u, state_next, aux = ca.cse([u, state_next, aux])
     return ca.Function(
         "ncs_controller_step",
         [y_m, r, valid, state],
@@ -193,6 +199,7 @@ def _build_plant_step(design) -> ca.Function:
     u = ca.SX.sym("u")
     d = ca.SX.sym("d")
     x_next = rk4(lambda z: plant.dynamics(z, u, d), x, design.timing.h, design.timing.rk4_substeps)
+    x_next = ca.cse(x_next)  # f and g share their trigonometric terms
     return ca.Function("ncs_plant_step", [x, u, d], [x_next], ["x", "u", "d"], ["x_next"])
 
 
@@ -228,6 +235,7 @@ def _build_loop_step(design) -> ca.Function:
     diag = ca.vertcat(u, u_applied, y_m, x, clay.get(c, "xi_hat"), al.get(aux, "x_p"), al.get(aux, "y_tilde"),
                       al.get(aux, "u_raw"), al.get(aux, "g_hat"), al.get(aux, "s"), ca.norm_2(W))
     assert diag.shape[0] == diag_layout(n).size
+    state_next, diag = ca.cse([state_next, diag])
     return ca.Function("ncs_loop_step", [state, r, d], [state_next, diag], ["state", "ref", "d"],
                        ["state_next", "diag"])
 

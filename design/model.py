@@ -29,28 +29,54 @@ class NNModel:
         self.W = W
         self.A_s = ca.DM(design.gains.A_s)
         self.l = design.basis.size
+        self._folded = {}
+
+    def _weights(self, part: str):
+        """W_f or W_g, folded once for ``basis.weighted_sum(..., folded=True)``."""
+        if part not in self._folded:
+            W = self.W[: self.l] if part == "f" else self.W[self.l : 2 * self.l]
+            self._folded[part] = self.design.basis.fold_weights(W)
+        return self._folded[part]
 
     def f0_hat(self, x):
-        return ca.dot(self.W[: self.l], self.design.basis.phi(x))
+        return self.design.basis.weighted_sum(self._weights("f"), x, folded=True)
 
     def g_hat(self, x):
         g_c = self.design.adaptation.g_c
         if self.design.adaptation.learn == "f_only":
             return g_c + 0 * x[0]
-        return g_c + ca.dot(self.W[self.l : 2 * self.l], self.design.basis.phi(x))
+        return g_c + self.design.basis.weighted_sum(self._weights("g"), x, folded=True)
 
     def f_hat(self, x):
         return self.f0_hat(x) + ca.mtimes(self.A_s[-1, :], x)
 
-    def rhs(self, x, v):
-        phi = self.design.basis.phi(x)
-        W = self.W
-        h = self.design.adaptation.g_c * v + ca.dot(W[: self.l], phi)
+    def held(self, v):
+        """``x -> rhs(x, v)`` for an input v held over several evaluations (the stages of RK4).
+
+        f0_hat + g_hat v = g_c v + (W_f + v W_g)^T Phi, so the weights are combined once per held
+        input and every evaluation is one ``basis.weighted_sum``.
+        """
+        W_v = self._weights("f")
         if self.design.adaptation.learn == "f_and_g":
-            h = h + v * ca.dot(W[self.l : 2 * self.l], phi)
-        e_n = ca.DM.zeros(x.shape[0], 1)
-        e_n[-1] = 1.0
-        return ca.mtimes(self.A_s, x) + e_n * h
+            W_v = W_v + v * self._weights("g")
+        g_c_v = self.design.adaptation.g_c * v
+        basis = self.design.basis
+
+        def rhs(x):
+            e_n = _e_n(x.shape[0])
+            # the NN term last: one addition after it on the RK4 stage's critical path
+            return (ca.mtimes(self.A_s, x) + e_n * g_c_v) + e_n * basis.weighted_sum(W_v, x, folded=True)
+
+        return rhs
+
+    def rhs(self, x, v):
+        return self.held(v)(x)
+
+
+def _e_n(n: int) -> ca.DM:
+    e_n = ca.DM.zeros(n, 1)
+    e_n[-1] = 1.0
+    return e_n
 
 
 class TrueModel:
@@ -72,6 +98,10 @@ class TrueModel:
 
     def rhs(self, x, v):
         return self.plant.dynamics(x, v, 0.0)
+
+    def held(self, v):
+        """``x -> rhs(x, v)`` (input held)."""
+        return lambda x: self.rhs(x, v)
 
 
 def rk4(rhs, x, dt: float, steps: int):

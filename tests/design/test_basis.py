@@ -94,6 +94,36 @@ def test_grid_recurrence_matches_exact_gaussians_everywhere(points, widths):
 def test_recurrence_uses_fewer_exps():
     basis = RBFBasis.grid([-0.6, -1.5], [0.6, 1.5], [7, 5], [0.5, 1.5])
     x = ca.SX.sym("x", 2)
-    F = ca.Function("phi", [x], [basis.phi(x)])
-    n_exp = sum(1 for i in range(F.n_instructions()) if F.instruction_id(i) == ca.OP_EXP)
-    assert n_exp == 4  # two per axis instead of 7 + 5 (or 35 without the factorisation)
+    W = ca.SX.sym("W", basis.size)
+    for expr in (basis.phi(x), basis.weighted_sum(W, x)):
+        F = ca.Function("f", [x, W], [expr])
+        n_exp = sum(1 for i in range(F.n_instructions()) if F.instruction_id(i) == ca.OP_EXP)
+        assert n_exp == 3  # a common base and one ratio per axis, instead of 7 + 5 (or 35 without the grid)
+
+
+@pytest.mark.parametrize("points,widths", [([7, 5], [0.5, 1.5]), ([3, 3, 3], [0.7, 0.7, 1.0]), ([9], [0.1]),
+                                           ([7, 5], [0.05, 0.1]), ([2, 4], [0.5, 0.5])])
+def test_weighted_sum_equals_dot_product(points, widths):
+    """W^T Phi by tensor contraction (base and ratios, or per-axis factors, or plain exps) equals
+    W @ Phi relative to sum |W_i Phi_i|, is 0 far out and NaN for a NaN input."""
+    q = len(points)
+    basis = RBFBasis.grid([-1.0] * q, [1.0] * q, points, widths)
+    x = ca.SX.sym("x", q)
+    W = ca.SX.sym("W", basis.size)
+    F = ca.Function("ws", [x, W], [basis.weighted_sum(W, x)])
+    rng = np.random.default_rng(3)
+    for scale in (0.5, 2.0, 10.0, 100.0, 1e6):
+        for p in rng.uniform(-scale, scale, size=(100, q)):
+            w = rng.normal(size=basis.size) * 1e3
+            got, phi = float(F(p, w)), basis.phi_numpy(p)
+            size = np.abs(w) @ phi
+            if size > 1e-60:
+                assert abs(got - w @ phi) <= 2e-13 * size
+            else:
+                assert abs(got) <= 1e-55
+    for bad in (np.inf, -np.inf, 1e308, -1e308):
+        assert float(F(np.full(q, bad), np.ones(basis.size))) == 0.0
+    assert np.isnan(float(F(np.full(q, np.nan), np.ones(basis.size))))
+    assert basis.weighted_sum(np.arange(basis.size), np.zeros(q)) == pytest.approx(np.arange(basis.size) @ basis.phi_numpy(np.zeros(q)))
+    with pytest.raises(ValueError, match="basis size"):
+        basis.weighted_sum(ca.SX.sym("w", basis.size + 1), x)
