@@ -1,21 +1,24 @@
 """The loop rollout as compiled C: CasADi code generation, gcc, and an on-disk cache.
 
-``compiled_rollout(design)`` generates C for ``loop_step(design).mapaccum(K)`` (a serial loop
-over K samples; the C size does not grow with K), compiles it with gcc into a shared library and
-loads it with ``casadi.external``. The library is cached under
+``compiled_rollout(design)`` generates C for the design's ``loop_step`` with CasADi, appends a
+serial driver over K samples (``simulation/c/loop_driver.c``, CasADi's external-function API,
+the C size does not grow with K), compiles it with gcc into a shared library and loads it with
+``casadi.external``. It computes what ``loop_step.mapaccum(K)`` computes (``rollout_function``,
+still used by the VM backend) without mapaccum's per-level state copies. The library is cached under
 
-    $NCSKIT_CACHE or ~/.cache/ncskit, in compiled/<design hash[:16]>-K<K>-<source hash[:12]>.so
+    $NCSKIT_CACHE or ~/.cache/ncskit, in compiled/<design hash[:16]>-<name>-<source hash[:12]>.so
 
 so a second process with the same design (and the same CasADi-generated source) loads it
 without compiling. The generated C is written next to it. Compilation goes to a temporary file
 first and is renamed into place, so concurrent processes never load a half-written library.
 
-The compiled rollout evaluates exactly the same SX graph as ``design.loop_rollout``; only the
+The compiled loop evaluates exactly the same SX graph as ``design.loop_rollout``; only the
 evaluator differs (machine code instead of CasADi's virtual machine), so results agree to
 floating-point rounding (no fast-math flags are used).
 """
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -28,10 +31,34 @@ import numpy as np
 
 from ncskit.design.closed_loop import loop_step
 
-__all__ = ["compiled_rollout", "CompiledRollout", "cache_dir", "compile_function", "CFLAGS"]
+__all__ = ["compiled_rollout", "CompiledRollout", "CompiledLoop", "compiled_loop", "cache_dir", "compile_function",
+           "loop_function", "rollout_function", "CFLAGS"]
 
-CFLAGS = ("-O3", "-fno-math-errno", "-fno-trapping-math", "-fPIC", "-shared")
-"""IEEE-preserving optimisation flags (no -ffast-math: NaN/inf of diverging runs stay visible)."""
+CFLAGS = ("-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-fPIC", "-shared")
+"""IEEE-preserving optimisation flags (no -ffast-math: NaN/inf of diverging runs stay visible; no FMA
+contraction, so the library computes bit for bit what CasADi's virtual machine computes)."""
+
+OPTIONAL_CFLAGS = ("-fno-semantic-interposition",)
+"""Used when the compiler accepts them: lets gcc call the loop step directly inside the library
+(measured 1.47 -> 1.30 us per sample of the pendulum loop)."""
+
+_ACCEPTED: dict[str, tuple[str, ...]] = {}
+
+
+def _cflags() -> tuple[str, ...]:
+    cc = _compiler()
+    if cc not in _ACCEPTED:
+        ok = []
+        with tempfile.TemporaryDirectory(prefix="ncskit-cc-") as tmp:
+            src = Path(tmp) / "probe.c"
+            src.write_text("int ncs_probe(void) { return 0; }\n")
+            for flag in OPTIONAL_CFLAGS:
+                proc = subprocess.run([cc, flag, "-fPIC", "-shared", str(src), "-o", str(Path(tmp) / "probe.so")],
+                                      capture_output=True, text=True)
+                if proc.returncode == 0 and not proc.stderr.strip():
+                    ok.append(flag)
+        _ACCEPTED[cc] = CFLAGS + tuple(ok)
+    return _ACCEPTED[cc]
 
 _LOADED: dict[str, ca.Function] = {}
 
@@ -49,6 +76,60 @@ def _compiler() -> str:
     return cc
 
 
+def _generate(fun: ca.Function) -> bytes:
+    """CasADi's C for ``fun`` (no header), as bytes."""
+    with tempfile.TemporaryDirectory(prefix="ncskit-cg-") as tmp:
+        cname = f"{fun.name()}.c"
+        cwd = os.getcwd()
+        os.chdir(tmp)
+        try:
+            cg = ca.CodeGenerator(cname, {"with_header": False})
+            cg.add(fun)
+            cg.generate()
+        finally:
+            os.chdir(cwd)
+        return (Path(tmp) / cname).read_bytes()
+
+
+def _cache_directory(directory: Path | None) -> Path:
+    directory = Path(directory) if directory is not None else cache_dir() / "compiled"
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError:  # unwritable home: fall back to a per-machine temporary cache
+        directory = Path(tempfile.gettempdir()) / "ncskit-cache" / "compiled"
+        directory.mkdir(parents=True, exist_ok=True)
+    return directory
+
+
+def _build(name: str, source: bytes, key: str, directory: Path | None = None) -> Path:
+    """Compile ``source`` into the cache (once) and return the library's path."""
+    directory = _cache_directory(directory)
+    flags = _cflags()
+    src_hash = hashlib.sha256(source + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()
+    stem = f"{key[:16]}-{name}-{src_hash[:12]}"
+    lib = directory / f"{stem}.so"
+    if not lib.exists():
+        c_path = directory / f"{stem}.c"
+        c_path.write_bytes(source)
+        fd, partial = tempfile.mkstemp(prefix=stem, suffix=".so.part", dir=directory)
+        os.close(fd)
+        cmd = [_compiler(), *flags, str(c_path), "-o", partial, "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            Path(partial).unlink(missing_ok=True)
+            raise ValueError(f"compiled backend: {' '.join(cmd)} failed: {proc.stderr.strip()[:500]}")
+        os.replace(partial, lib)
+    return lib
+
+
+def _load(name: str, source: bytes, key: str, directory: Path | None = None) -> ca.Function:
+    """Compile ``source`` (C exporting the CasADi function ``name``) into the cache and load it."""
+    lib = str(_build(name, source, key, directory))
+    if lib not in _LOADED:
+        _LOADED[lib] = ca.external(name, lib)
+    return _LOADED[lib]
+
+
 def compile_function(fun: ca.Function, key: str, directory: Path | None = None) -> ca.Function:
     """Generate C for ``fun``, compile it (cached under ``key``) and load it as an external.
 
@@ -60,72 +141,126 @@ def compile_function(fun: ca.Function, key: str, directory: Path | None = None) 
     directory : Path, optional
         Cache directory (default ``cache_dir() / "compiled"``).
     """
-    directory = Path(directory) if directory is not None else cache_dir() / "compiled"
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError:  # unwritable home: fall back to a per-machine temporary cache
-        directory = Path(tempfile.gettempdir()) / "ncskit-cache" / "compiled"
-        directory.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="ncskit-cg-") as tmp:
-        cname = f"{fun.name()}.c"
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            cg = ca.CodeGenerator(cname, {"with_header": False})
-            cg.add(fun)
-            cg.generate()
-        finally:
-            os.chdir(cwd)
-        source = (Path(tmp) / cname).read_bytes()
-        src_hash = hashlib.sha256(source + " ".join(CFLAGS).encode() + ca.__version__.encode()).hexdigest()
-        stem = f"{key[:16]}-{fun.name()}-{src_hash[:12]}"
-        lib = directory / f"{stem}.so"
-        if str(lib) in _LOADED:
-            return _LOADED[str(lib)]
-        if not lib.exists():
-            c_path = directory / f"{stem}.c"
-            c_path.write_bytes(source)
-            fd, partial = tempfile.mkstemp(prefix=stem, suffix=".so.part", dir=directory)
-            os.close(fd)
-            cmd = [_compiler(), *CFLAGS, str(c_path), "-o", partial, "-lm"]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                Path(partial).unlink(missing_ok=True)
-                raise ValueError(f"compiled backend: {' '.join(cmd)} failed: {proc.stderr.strip()[:500]}")
-            os.replace(partial, lib)
-    ext = ca.external(fun.name(), str(lib))
-    _LOADED[str(lib)] = ext
-    return ext
+    return _load(fun.name(), _generate(fun), key, directory)
+
+
+_DRIVER = Path(__file__).with_name("c") / "loop_driver.c"
+
+
+def _loop_source(design, K: int, with_states: bool) -> tuple[str, bytes]:
+    step = loop_step(design)
+    tag = design.hash[:12]
+    # a name of its own, so that two loaded libraries never share an exported step symbol
+    step_name = f"ncs_step_{tag}"
+    renamed = ca.Function(step_name, step.sx_in(), step.call(step.sx_in()))
+    name = f"ncs_loop_{'s' if with_states else 'f'}{K}_{tag}"
+    template = _DRIVER.read_text()
+    fields = {"NAME": name, "STEP": step_name, "S": step.size1_in(0), "NR": step.size1_in(1),
+              "ND": step.size1_out(1), "K": K, "KS": K if with_states else 1, "ALL_STATES": int(bool(with_states))}
+    for field, value in fields.items():
+        template = template.replace(f"@{field}@", str(value))
+    return name, _generate(renamed) + b"\n" + template.encode()
+
+
+def loop_function(design, K: int = 1000, with_states: bool = False, directory: Path | None = None) -> ca.Function:
+    """K samples of the loop as compiled C: CasADi's generated ``loop_step`` driven by a serial C loop.
+
+    Same signature and values as ``rollout_function(design, K, with_states)`` (the mapaccum), which
+    it replaces in the compiled backend: CasADi's mapaccum splits K into nested blocks of 10 and
+    copies every state at each level, which cost as much as the loop step itself (bench/speed.py).
+    The driver (``simulation/c/loop_driver.c``) exports CasADi's external-function API, so the
+    result is an ordinary ``casadi.Function`` (``map(B, "thread", n)`` works on it).
+
+    Parameters
+    ----------
+    design : Design
+    K : int
+        Samples per call.
+    with_states : bool
+        First output all K states (``size x K``) or only the last one (``size x 1``).
+    directory : Path, optional
+        Cache directory.
+    """
+    if int(K) != K or K < 1:
+        raise ValueError(f"K = {K!r}: need an integer >= 1 samples per call")
+    name, source = _loop_source(design, int(K), with_states)
+    return _load(name, source, design.hash, directory)
+
+
+class CompiledLoop:
+    """The compiled loop of ``design`` called through ctypes on numpy memory (no conversions).
+
+    ``run(state0, R, D, with_states)`` runs ``R.shape[1]`` samples in one call of the driver's
+    ``_run`` entry (any length; the library is the one ``loop_function(design)`` loads).
+    """
+
+    def __init__(self, design, directory: Path | None = None):
+        name, source = _loop_source(design, 1000, False)
+        self.path = _build(name, source, design.hash, directory)
+        lib = ctypes.CDLL(str(self.path))
+        dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+        self._run = getattr(lib, f"{name}_run")
+        self._run.restype = ctypes.c_int
+        self._run.argtypes = [ctypes.c_longlong, ctypes.c_int, dp, dp, dp, dp, dp, ctypes.c_void_p, dp]
+        work = getattr(lib, f"{name}_work")
+        sizes = [ctypes.c_longlong(0) for _ in range(4)]
+        if work(*[ctypes.byref(v) for v in sizes]):
+            raise RuntimeError(f"{self.path}: work-size query failed")
+        self._n_iw, self._n_w = sizes[2].value, sizes[3].value
+        step = loop_step(design)
+        self.size, self.n_ref, self.n_diag = step.size1_in(0), step.size1_in(1), step.size1_out(1)
+
+    def run(self, state0, R, D, with_states: bool = False):
+        """``(states (size, N) or final state (size, 1), diags (n_diag, N))`` for R (n+1, N), D (N,)."""
+        R = np.asarray(R, dtype=float)
+        N = R.shape[1]
+        state0 = np.ascontiguousarray(np.asarray(state0, dtype=float).ravel())
+        D = np.ascontiguousarray(np.asarray(D, dtype=float).ravel())
+        if state0.size != self.size or R.shape[0] != self.n_ref or D.size != N:
+            raise ValueError(f"compiled loop: state0 has {state0.size} entries (need {self.size}), R is "
+                             f"{R.shape} (need ({self.n_ref}, N)), D has {D.size} samples (need {N})")
+        Rt = np.ascontiguousarray(R.T)  # column-major (n+1) x N, as CasADi stores it
+        states = np.empty((N if with_states else 1, self.size))
+        diags = np.empty((N, self.n_diag))
+        w = np.empty(self._n_w)
+        iw = (ctypes.c_longlong * max(self._n_iw, 1))()
+        if self._run(N, int(bool(with_states)), state0, Rt, D, states, diags, ctypes.cast(iw, ctypes.c_void_p), w):
+            raise RuntimeError(f"{self.path}: the compiled loop step failed")
+        return states.T, diags.T
+
+
+_LOOPS: dict[str, CompiledLoop] = {}
+
+
+def compiled_loop(design) -> CompiledLoop:
+    """``CompiledLoop(design)``, kept per design hash in this process."""
+    if design.hash not in _LOOPS:
+        _LOOPS[design.hash] = CompiledLoop(design)
+    return _LOOPS[design.hash]
 
 
 class CompiledRollout:
-    """Drop-in for ``design.LoopRollout`` evaluated by a compiled mapaccum.
+    """Drop-in for ``design.LoopRollout`` evaluated by the compiled loop (``CompiledLoop``).
 
-    ``(state0, R, D) -> (states, diags)``: R is (n+1, N), D is (1, N) (or (B, ...) via ``batch``).
-    The last chunk is padded with zeros and cut (the loop is causal, so padding after the horizon
-    does not change any reported sample).
+    ``(state0, R, D) -> (states, diags)``: R is (n+1, N), D is (1, N).
 
     Parameters
     ----------
     design : Design
     steps : int
         Horizon N in samples.
-    chunk : int
-        Samples per call of the compiled mapaccum.
     with_states : bool
-        Return every loop state (254 x N doubles for the pendulum; converting them to numpy costs
-        about as much as computing them). With ``False`` only the final state is returned, as a
-        single column (``None`` when the last chunk was padded).
+        Return every loop state (``size x N``). With ``False`` only the final state is returned,
+        as a single column.
     """
 
-    def __init__(self, design, steps: int, chunk: int = 2000, with_states: bool = True):
+    def __init__(self, design, steps: int, with_states: bool = True):
         if int(steps) != steps or steps < 1:
             raise ValueError(f"steps = {steps!r}: need an integer >= 1")
         self.design = design
         self.steps = int(steps)
-        self.size = int(min(chunk, self.steps))
         self.with_states = bool(with_states)
-        self.chunk = compile_function(rollout_function(design, self.size, self.with_states), design.hash)
+        self.loop = compiled_loop(design)
 
     def __call__(self, state0, R, D):
         R = np.atleast_2d(np.asarray(R, dtype=float))
@@ -133,27 +268,7 @@ class CompiledRollout:
         if R.shape[1] != self.steps or D.shape[1] != self.steps:
             raise ValueError(f"reference/disturbance have {R.shape[1]}/{D.shape[1]} columns; "
                              f"rollout has {self.steps} steps")
-        K = self.size
-        total = -(-self.steps // K) * K
-        Rp = np.zeros((R.shape[0], total))
-        Rp[:, : self.steps] = R
-        Dp = np.zeros((1, total))
-        Dp[:, : self.steps] = D
-        s = ca.DM(np.asarray(state0, dtype=float))
-        states, diags = [], []
-        for k in range(0, total, K):
-            X, G = self.chunk(s, Rp[:, k:k + K], Dp[:, k:k + K])
-            diags.append(G.full())
-            if self.with_states:
-                states.append(X.full())
-                s = X[:, -1]
-            else:
-                s = X
-        G = np.hstack(diags)[:, : self.steps]
-        if self.with_states:
-            return np.hstack(states)[:, : self.steps], G
-        # the final state after N samples is known only when the last chunk was not padded
-        return (np.array(s.full()) if total == self.steps else None), G
+        return self.loop.run(state0, R, D, self.with_states)
 
 
 def rollout_function(design, K: int, with_states: bool = True) -> ca.Function:
@@ -178,16 +293,6 @@ def rollout_function(design, K: int, with_states: bool = True) -> ca.Function:
     return ca.Function(name, [s0, R, D], [first, G], ["state0", "R", "D"], ["states", "diags"])
 
 
-_ROLLOUTS: dict[tuple, CompiledRollout] = {}
-
-
-def compiled_rollout(design, steps: int, chunk: int = 2000, with_states: bool = True) -> CompiledRollout:
-    """The loop over ``steps`` samples through compiled C (see ``CompiledRollout``).
-
-    Kept per (design hash, steps, chunk, with_states) in this process, so that repeated runs do not
-    regenerate and re-hash the C source (about 0.2 s for the pendulum) before finding the cached library.
-    """
-    key = (design.hash, int(steps), int(chunk), bool(with_states))
-    if key not in _ROLLOUTS:
-        _ROLLOUTS[key] = CompiledRollout(design, steps, chunk, with_states)
-    return _ROLLOUTS[key]
+def compiled_rollout(design, steps: int, with_states: bool = True) -> CompiledRollout:
+    """The loop over ``steps`` samples through compiled C (see ``CompiledRollout``)."""
+    return CompiledRollout(design, steps, with_states)

@@ -5,9 +5,9 @@ Each run r draws its plant initial state uniformly from the certified initial ba
 (default: the bounded band-limited random multisine with ``|d| <= b_d``) with its own seed
 ``SeedSequence(seed).spawn(runs)[r]``, so the whole ensemble is reproducible from ``seed``.
 
-Work is done by ``rollout_function(design, K).map(B, "thread", threads)``: B runs advance K
-samples per call, in parallel on ``threads`` native threads (the compiled C by default, see
-``simulation.compiled``). A tqdm bar counts runs. Memory stays bounded: per batch the three
+Work is done by ``loop_function(design, K).map(B, "thread", threads)`` (the compiled C loop of
+``simulation.compiled``; with ``backend="vm"`` the mapaccum ``rollout_function``): B runs advance
+K samples per call, in parallel on ``threads`` native threads. A tqdm bar counts runs. Memory stays bounded: per batch the three
 certified error norms are computed at full resolution and kept only as their maximum over
 windows of ``stride`` samples (an envelope that never under-reports an error).
 """
@@ -18,6 +18,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from ncskit.design.closed_loop import initial_loop_state
@@ -65,13 +66,12 @@ class MonteCarloResult:
 
 
 def _run_function(design, K, backend):
-    from .compiled import compile_function, rollout_function
+    from .compiled import loop_function, rollout_function
 
-    fun = rollout_function(design, K, with_states=False)
     if backend == "compiled":
-        return compile_function(fun, design.hash)
+        return loop_function(design, K, with_states=False)
     if backend == "vm":
-        return fun
+        return rollout_function(design, K, with_states=False)
     raise ValueError(f"backend = {backend!r}: must be 'compiled' or 'vm'")
 
 
@@ -184,38 +184,59 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
     env = {name: np.full((runs, W), np.nan) for name in RADII}
     diverged = np.zeros(runs, dtype=bool)
     base = _run_function(design, K, job.backend)
+    size, n_ref, n_diag = base.size1_in(0), base.size1_in(1), base.size1_out(1)
     mapped = {}
     for b0 in range(0, runs, batch):
         B = min(batch, runs - b0)
         if B not in mapped:
-            mapped[B] = base.map(B, "thread", threads)
-        F = mapped[B]
-        S = np.column_stack([initial_loop_state(design, x0s[b0 + j]) for j in range(B)])
+            # the reference (input 1) is the same for every run: passed once, repeated inside CasADi
+            par = base.map(B, "thread", threads)
+            S_sym = ca.MX.sym("state0", size, B)
+            R_sym = ca.MX.sym("R", n_ref, K)
+            D_sym = ca.MX.sym("D", 1, B * K)
+            mapped[B] = ca.Function(f"mc_{B}", [S_sym, R_sym, D_sym], par(S_sym, ca.repmat(R_sym, 1, B), D_sym))
+        # CasADi's buffer interface: inputs and outputs live in these numpy arrays (column-major,
+        # run j's columns side by side), so no conversion to and from DM per call
+        buf, evaluate = mapped[B].buffer()
+        S_in = np.concatenate([initial_loop_state(design, x0s[b0 + j]) for j in range(B)])
+        S_out = np.empty(size * B)
+        R_in = np.empty(n_ref * K)
+        D_in = np.empty(K * B)
+        G_out = np.empty(n_diag * K * B)
+        buf.set_arg(0, memoryview(S_in))
+        buf.set_arg(1, memoryview(R_in))
+        buf.set_arg(2, memoryview(D_in))
+        buf.set_res(0, memoryview(S_out))
+        buf.set_res(1, memoryview(G_out))
         D = np.zeros((B, total))
         for j in range(B):
             D[j, :N] = disturbance.samples(t, int(seeds[b0 + j]))
-        X = np.empty((B, total, n))
-        XI = np.empty((B, total, n))
-        XP = np.empty((B, total, n))
+        # x, xi_hat and x_p are adjacent in the diagnostics: one copy per chunk
+        assert sx.stop == si.start and si.stop == sp.start
+        XX = np.empty((B, total, 3 * n))
+        G = G_out.reshape(B, K, n_diag)
         for k in range(0, total, K):
-            S_next, G = F(S, R[:, k:k + K], D[:, k:k + K].reshape(1, B * K))
-            G = G.full().reshape(-1, B, K)
-            X[:, k:k + K] = G[sx].transpose(1, 2, 0)
-            XI[:, k:k + K] = G[si].transpose(1, 2, 0)
-            XP[:, k:k + K] = G[sp].transpose(1, 2, 0)
-            S = S_next
+            R_in[:] = R[:, k:k + K].T.ravel()
+            D_in[:] = D[:, k:k + K].ravel()
+            evaluate()
+            if buf.ret():
+                raise RuntimeError(f"monte_carlo: the loop evaluation failed (status {buf.ret()})")
+            XX[:, k:k + K] = G[:, :, sx.start:sp.stop]
+            S_in[:] = S_out
             if bar is not None:
                 bar.update(B * K / total)
-        X, XI, XP = X[:, :N], XI[:, :N], XP[:, :N]
+        X, XI, XP = XX[:, :N, :n], XX[:, :N, n:2 * n], XX[:, :N, 2 * n:]
         bad = ~np.all(np.isfinite(X), axis=(1, 2))
         diverged[b0:b0 + B] = bad
         obs = np.full((B, N), np.nan)
-        obs[:, m:] = np.linalg.norm(X[:, : N - m] - XI[:, m:], axis=2)
+        obs[:, m:] = _norms(X[:, : N - m] - XI[:, m:])
         pred = np.full((B, N), np.nan)
-        pred[:, : N - m] = np.linalg.norm(X[:, m:] - XP[:, : N - m], axis=2)
-        track = np.linalg.norm(X - xd[None], axis=2)
-        for name, e in (("observer", obs), ("prediction", pred), ("tracking", track)):
-            e = np.where(np.isnan(e), np.nan, np.where(np.isfinite(e), e, np.inf))
+        pred[:, : N - m] = _norms(X[:, m:] - XP[:, : N - m])
+        track = _norms(X - xd[None])
+        for name, e, defined in (("observer", obs, np.s_[:, m:]), ("prediction", pred, np.s_[:, : N - m]),
+                                 ("tracking", track, np.s_[:, :])):
+            part = e[defined]
+            np.copyto(part, np.inf, where=~np.isfinite(part))  # a diverged (NaN/inf) sample counts as inf
             env[name][b0:b0 + B] = _window_max(e, stride, W)
     return env, diverged
 
@@ -256,6 +277,11 @@ def _run_in_processes(job: _Job, x0s, seeds, processes: int, bar=None):
     finally:
         _FORKED.clear()
     return env, diverged
+
+
+def _norms(a: np.ndarray) -> np.ndarray:
+    """Euclidean norms over the last axis (NaN and inf propagate)."""
+    return np.sqrt(np.einsum("...i,...i->...", a, a))
 
 
 def _window_max(e: np.ndarray, stride: int, W: int) -> np.ndarray:

@@ -62,16 +62,38 @@ def test_monte_carlo_reproducible_threads_and_validation(design, make_certificat
     assert bad["observer"].runs_violating == 0
 
 
-def test_compiled_padding_of_the_last_chunk(design):
-    """N = 1500 with 1000-sample chunks: the padded tail must not change any reported sample."""
+def test_compiled_loop_equals_the_mapaccum(design):
+    """The C driver around CasADi's generated loop step computes what loop_step.mapaccum computes:
+    for any N through ctypes (every state, or the final one), and as a CasADi external Function of
+    K samples per call, also mapped over runs on two threads."""
+    import casadi as ca
+
     from ncskit.design import initial_loop_state, loop_rollout
-    from ncskit.simulation.compiled import compiled_rollout
+    from ncskit.simulation.compiled import compiled_rollout, loop_function, rollout_function
 
     N = 1500
     t = np.arange(N) * design.timing.h
     R, D = design.reference.vector(t, design.n), design.scenario.disturbance_samples(t)[None, :]
     s0 = initial_loop_state(design)
     S_vm, G_vm = loop_rollout(design, N)(s0, R, D)
-    S_c, G_c = compiled_rollout(design, N, chunk=1000, with_states=False)(s0, R, D)
-    assert S_c is None and G_c.shape == G_vm.shape
-    assert np.allclose(G_c, G_vm, atol=1e-10, rtol=0)
+    S_all, G_all = compiled_rollout(design, N, with_states=True)(s0, R, D)
+    S_fin, G_fin = compiled_rollout(design, N, with_states=False)(s0, R, D)
+    assert S_all.shape == S_vm.shape and G_all.shape == G_vm.shape and S_fin.shape == (S_vm.shape[0], 1)
+    assert np.allclose(G_all, G_vm, atol=1e-12, rtol=0) and np.allclose(S_all, S_vm, atol=1e-12, rtol=0)
+    assert np.array_equal(S_fin[:, 0], S_all[:, -1]) and np.array_equal(G_fin, G_all)
+    with pytest.raises(ValueError, match="state0 has"):
+        compiled_rollout(design, N, with_states=False)(s0[:-1], R, D)
+
+    K = 500
+    ext, acc = loop_function(design, K), rollout_function(design, K, with_states=False)
+    assert ext.size_in(1) == acc.size_in(1) and ext.size_out(0) == acc.size_out(0)
+    s_e = s_a = ca.DM(s0)
+    for k in range(0, N, K):
+        s_e, g_e = ext(s_e, R[:, k:k + K], D[:, k:k + K])
+        s_a, g_a = acc(s_a, R[:, k:k + K], D[:, k:k + K])
+        assert np.allclose(g_e.full(), g_a.full(), atol=1e-12, rtol=0)
+        assert np.allclose(g_e.full(), G_vm[:, k:k + K], atol=1e-12, rtol=0)
+    s1 = initial_loop_state(design, x0=design.x0 + 0.01)
+    both = ext.map(2, "thread", 2)(ca.horzcat(s0, s1), ca.repmat(R[:, :K], 1, 2), ca.repmat(D[:, :K], 1, 2))
+    one = ext(s1, R[:, :K], D[:, :K])
+    assert np.array_equal(both[1].full()[:, K:], one[1].full()) and np.array_equal(both[0].full()[:, 1], one[0].full()[:, 0])
