@@ -182,7 +182,7 @@ class RBFBasis:
         the last axis, then of the one before, and so on: for the 7 x 5 pendulum basis 42
         multiply-adds instead of 35 products plus a 35-term dot product. In the ratio form
         (``_ratio_axes``) the factors are powers of r_j (1 + q exp calls, 3 for the pendulum), the
-        constants Q sit in the weights (``fold_weights``) and B multiplies the first axis's powers.
+        constants Q sit in the weights (``fold_weights``) and B multiplies the contracted sum.
         The value equals ``weights @ Phi`` to rounding. Off a grid, or for numbers, it is the plain
         dot product.
 
@@ -210,14 +210,15 @@ class RBFBasis:
                 weights = self.fold_weights(weights)
         else:
             factors = self._axis_factor_lists(x)
-        if base is not None:
-            # B times the first axis's powers runs beside the inner contraction, off its critical path
-            factors = [[base * f for f in factors[0]]] + factors[1:]
+        # contract the first axis first and the last axis last: in the companion-form models the last
+        # coordinate of an RK4 stage point is the last one known, so its factors enter last (the
+        # loop step is latency-bound along its RK4 stages); B multiplies the sum at the very end
         terms = [weights[i] for i in range(self.size)]
-        for j in reversed(range(self.dim)):
+        for j in range(self.dim):
             p, f = self.grid_shape[j], factors[j]
-            terms = [_tree_sum([terms[k * p + i] * f[i] for i in range(p)]) for k in range(len(terms) // p)]
-        return terms[0]
+            stride = len(terms) // p
+            terms = [_tree_sum([terms[i * stride + k] * f[i] for i in range(p)]) for k in range(stride)]
+        return terms[0] if base is None else base * terms[0]
 
     def phi_numpy(self, x) -> np.ndarray:
         """Phi at points ``x`` of shape (q,) -> (l,) or (N, q) -> (N, l)."""
