@@ -1,8 +1,10 @@
 """Speed benchmark (not a test): the same 20 s pendulum loop three ways, ratios in one run.
 
-(a) the package: ``simulate(design, backend="compiled")``, the design's ``loop_step`` mapaccum as
-    gcc-compiled C (library cached by design hash; compile time reported separately), and the
-    CasADi VM (``backend="vm"``) for reference;
+(a) the package: ``simulate(design, backend="compiled")``, the design's ``loop_step`` as CasADi
+    generated C driven over the samples by the package's C loop (``simulation/compiled.py``; it
+    computes what ``loop_step.mapaccum`` computes without mapaccum's per-level state copies),
+    compiled with gcc (library cached by design hash; compile time reported separately), and the
+    mapaccum on CasADi's VM (``backend="vm"``) for reference;
 (b) a plain numpy loop of exactly the same discrete-time equations (design/closed_loop.py
     docstring), one Python iteration per sample, RBF evaluations vectorised over the nodes; its
     trajectory is compared with the package's to show that it is the same computation;
@@ -15,7 +17,10 @@
     0.02. It is the lighter workload (no observer, no 2T rollout); see bench/RESULTS.md.
 
 Then a Monte Carlo of ``--mc`` runs (default 1000) of the 20 s benchmark with CasADi map on 2
-threads. Prints one line per figure and ``--record`` appends the section to bench/RESULTS.md.
+threads (in 2 forked processes by default). Timings are the best of several runs (package 5,
+numpy 2, the peer's loop in the package 3; JiTCDDE once, after its compile), so that a busy
+moment on the shared machine does not enter a ratio. Prints one
+line per figure and ``--record`` appends the section to bench/RESULTS.md.
 
 Usage: ``.venv/bin/python bench/speed.py [--mc 1000] [--numpy-seconds 20] [--record]``
 """
@@ -199,12 +204,13 @@ def package_peer_loop(design, t_final: float):
 
     Same plant (``design.plant_step``), same delayed-state law kappa(x(t - 2T), t - T) with
     lambda = k = 5, sampled at h: the controller at t_k sees x_{k-m}, its input reaches the
-    plant m samples later. Returns (compile-or-load s, run s, x (N, n)).
+    plant m samples later; run by the package's compiled loop driver. Returns (compile-or-load s,
+    run s, x (N, n)).
     """
     import casadi as ca
 
     from ncskit.design.closed_loop import plant_step
-    from ncskit.simulation.compiled import compile_function
+    from ncskit.simulation.compiled import CompiledLoop
 
     n, m, h = design.n, design.timing.m, design.timing.h
     plant = design.plant
@@ -223,29 +229,19 @@ def package_peer_loop(design, t_final: float):
     nxt = ca.vertcat(x_next, x, ca.reshape(xline[:, : m - 1], n * (m - 1), 1), u, uline[: m - 1])
     step = ca.Function("peer_step", [st, r, d], [nxt, x])
     N = int(round(t_final / h))
-    K = 2000 if N % 2000 == 0 else N
-    acc = step.mapaccum("peer_acc", K)
-    s0 = ca.MX.sym("s0", st.shape[0])
-    R = ca.MX.sym("R", n + 1, K)
-    D = ca.MX.sym("D", 1, K)
-    S, X = acc(s0, R, D)
-    fun = ca.Function(f"peer_rollout{K}", [s0, R, D], [S[:, -1], X])
     start = time.perf_counter()
-    comp = compile_function(fun, design.hash)
+    loop = CompiledLoop(design, step=step, key="jitcdde-peer")
     t_comp = time.perf_counter() - start
     t = np.arange(N) * h
     # the controller at t_k uses the reference at its own time t_k (as the DDE's kappa(., t - T) does
     # for the input that lands at t)
     Rall = design.reference.vector(t, n)
-    Dall = design.scenario.disturbance_samples(t)[None, :]
+    Dall = design.scenario.disturbance_samples(t)
     state = np.concatenate([design.x0, np.tile(design.x0, m), np.zeros(m)])
     start = time.perf_counter()
-    out = []
-    for k in range(0, N, K):
-        state, Xk = comp(state, Rall[:, k:k + K], Dall[:, k:k + K])
-        out.append(Xk.full())
+    _, X = loop.run(state, Rall, Dall)
     run = time.perf_counter() - start
-    return t_comp, run, np.hstack(out).T
+    return t_comp, run, X.T
 
 
 def _machine() -> str:
@@ -285,17 +281,22 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     simulate(design, 0.1, backend="compiled")  # compiles (or loads) the library for this design
     say(f"compiled backend: compile-or-load {time.perf_counter() - t0:.2f} s (gcc, cached by design hash)")
-    pkg = min(simulate(design, tf, backend="compiled").wall_time for _ in range(3))
-    say(f"(a) package, compiled mapaccum: {pkg:.3f} s (best of 3)")
+    pkg = min(simulate(design, tf, backend="compiled").wall_time for _ in range(5))
+    say(f"(a) package, compiled loop (CasADi-generated step, C driver): {pkg:.4f} s (best of 5), "
+        f"{pkg / (tf / design.timing.h) * 1e6:.2f} us per sample")
     vm = simulate(design, tf).wall_time
-    say(f"    package, CasADi VM mapaccum: {vm:.3f} s")
+    say(f"    package, mapaccum on CasADi's VM: {vm:.3f} s")
     ref = simulate(design, min(args.numpy_seconds, tf))
-    t0 = time.perf_counter()
-    X, U = numpy_loop(design, min(args.numpy_seconds, tf))
-    np_time = (time.perf_counter() - t0) * tf / min(args.numpy_seconds, tf)
+    np_runs = []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        X, U = numpy_loop(design, min(args.numpy_seconds, tf))
+        np_runs.append((time.perf_counter() - t0) * tf / min(args.numpy_seconds, tf))
+    np_time = min(np_runs)
     diff = float(np.max(np.abs(X - ref.x)))
     scaled = "" if args.numpy_seconds >= tf else f" (measured over {args.numpy_seconds:g} s, scaled)"
-    say(f"(b) numpy loop: {np_time:.2f} s{scaled}; max |x_numpy - x_package| = {diff:.2e} (same equations)")
+    say(f"(b) numpy loop: {np_time:.2f} s (best of 2: {', '.join(f'{v:.2f}' for v in np_runs)}){scaled}; "
+        f"max |x_numpy - x_package| = {diff:.2e} (same equations)")
     try:
         comp, run, Xj = jitcdde_peer(design, tf, design.timing.h)
         say(f"(c) JiTCDDE peer (delayed-state feedback DDE, atol=rtol=1e-8, output every 1 ms): {run:.3f} s "
@@ -305,7 +306,7 @@ def main(argv=None) -> int:
         say(f"(c) JiTCDDE not installed ({exc}); pip install 'ncskit[bench]'")
     pcomp, prun, Xp = package_peer_loop(design, tf)
     prun = min([prun] + [package_peer_loop(design, tf)[1] for _ in range(2)])
-    say(f"(c') the peer's loop in the package machinery (shift registers, ZOH, RK4 h, compiled mapaccum): "
+    say(f"(c') the peer's loop in the package machinery (shift registers, ZOH, RK4 h, compiled loop): "
         f"{prun:.4f} s (best of 3; compile-or-load {pcomp:.1f} s); final |x1| = {abs(Xp[-1, 0]):.3g}")
     say(f"ratios: numpy / package = {np_time / pkg:.1f}x (target >= 200x: {'met' if np_time / pkg >= 200 else 'MISSED'}); "
         f"JiTCDDE / package = {run / pkg:.2f}x (target > 1: {'met' if run / pkg > 1 else 'MISSED'}); "
