@@ -17,9 +17,9 @@
     0.02. It is the lighter workload (no observer, no 2T rollout); see bench/RESULTS.md.
 
 Then a Monte Carlo of ``--mc`` runs (default 1000) of the 20 s benchmark with CasADi map on 2
-threads (in 2 forked processes by default). Timings are the best of several runs (package 5,
-numpy 2, the peer's loop in the package 3; JiTCDDE once, after its compile), so that a busy
-moment on the shared machine does not enter a ratio. Prints one
+threads (in 2 forked processes by default). Timings are the best of several runs (package 15,
+spread over the numpy loop's 2; the peer's loop in the package 3; JiTCDDE once, after its
+compile), so that a busy moment on the shared machine does not enter a ratio. Prints one
 line per figure and ``--record`` appends the section to bench/RESULTS.md.
 
 Usage: ``.venv/bin/python bench/speed.py [--mc 1000] [--numpy-seconds 20] [--record]``
@@ -281,18 +281,28 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     simulate(design, 0.1, backend="compiled")  # compiles (or loads) the library for this design
     say(f"compiled backend: compile-or-load {time.perf_counter() - t0:.2f} s (gcc, cached by design hash)")
-    pkg = min(simulate(design, tf, backend="compiled").wall_time for _ in range(5))
-    say(f"(a) package, compiled loop (CasADi-generated step, C driver): {pkg:.4f} s (best of 5), "
-        f"{pkg / (tf / design.timing.h) * 1e6:.2f} us per sample")
+    # the package is timed 5 times before, between and after the two numpy runs, so that its best
+    # time and the numpy loop's come from the same stretch of the (shared) machine's time
+    pkg_runs = []
+
+    def time_package():
+        pkg_runs.extend(simulate(design, tf, backend="compiled").wall_time for _ in range(5))
+
+    time_package()
     vm = simulate(design, tf).wall_time
-    say(f"    package, mapaccum on CasADi's VM: {vm:.3f} s")
     ref = simulate(design, min(args.numpy_seconds, tf))
     np_runs = []
     for _ in range(2):
         t0 = time.perf_counter()
         X, U = numpy_loop(design, min(args.numpy_seconds, tf))
         np_runs.append((time.perf_counter() - t0) * tf / min(args.numpy_seconds, tf))
+        time_package()
+    pkg = min(pkg_runs)
     np_time = min(np_runs)
+    say(f"(a) package, compiled loop (CasADi-generated step, C driver): {pkg:.4f} s (best of {len(pkg_runs)} "
+        f"taken before, between and after the numpy runs; worst {max(pkg_runs):.4f} s), "
+        f"{pkg / (tf / design.timing.h) * 1e6:.2f} us per sample")
+    say(f"    package, mapaccum on CasADi's VM: {vm:.3f} s")
     diff = float(np.max(np.abs(X - ref.x)))
     scaled = "" if args.numpy_seconds >= tf else f" (measured over {args.numpy_seconds:g} s, scaled)"
     say(f"(b) numpy loop: {np_time:.2f} s (best of 2: {', '.join(f'{v:.2f}' for v in np_runs)}){scaled}; "

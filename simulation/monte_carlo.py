@@ -7,9 +7,11 @@ Each run r draws its plant initial state uniformly from the certified initial ba
 
 Work is done by ``loop_function(design, K).map(B, "thread", threads)`` (the compiled C loop of
 ``simulation.compiled``; with ``backend="vm"`` the mapaccum ``rollout_function``): B runs advance
-K samples per call, in parallel on ``threads`` native threads. A tqdm bar counts runs. Memory stays bounded: per batch the three
-certified error norms are computed at full resolution and kept only as their maximum over
-windows of ``stride`` samples (an envelope that never under-reports an error).
+K samples per call, in parallel on ``threads`` native threads, with inputs and outputs in numpy
+arrays through CasADi's buffer interface. A tqdm bar counts runs. Memory stays bounded: per batch
+the three certified error norms are computed at full resolution and kept only as their maximum
+over windows of ``stride`` samples (an envelope that never under-reports an error: a diverged,
+non-finite sample counts as inf).
 """
 from __future__ import annotations
 
@@ -105,9 +107,10 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
         tqdm bar on stderr.
     backend : {"compiled", "vm"}
     processes : int
-        Forked worker processes, each simulating a contiguous block of runs (CasADi's thread map gives
-        no speed-up in this build). Every run keeps its initial state and seed: the result is the same
-        for any number of processes.
+        Forked worker processes, each simulating a contiguous block of runs with its own thread map.
+        They also parallelise the numpy post-processing (envelopes, disturbance draws), which the
+        thread map leaves serial. Every run keeps its initial state and seed: the result is the same
+        for any number of processes and threads.
     """
     if int(runs) != runs or runs < 1:
         raise ValueError(f"runs = {runs!r}: need an integer >= 1")
@@ -251,7 +254,7 @@ def _block_worker(index: int):
 
 
 def _run_in_processes(job: _Job, x0s, seeds, processes: int, bar=None):
-    """The same blocks in ``processes`` forked workers (CasADi's thread map does not run in parallel here).
+    """The same blocks in ``processes`` forked workers (each with its own thread map).
 
     Each run keeps its own initial state and seed, so the result equals the serial one run for run.
     """

@@ -28,7 +28,8 @@ class Trajectory:
     ``x_delayed_ref`` is x_d(t - T), the target of eq. (5); ``observer_error`` is
     ||xi(t_k) - xi_hat(t_k)|| = ||x(t_k - T) - xi_hat_k|| (NaN for the first m samples);
     ``prediction_error`` is ||x(t_k + T) - x_p(t_k)|| (NaN for the last m samples);
-    ``tracking_norm`` is ||x(t_k) - x_d(t_k - T)||.
+    ``tracking_norm`` is ||x(t_k) - x_d(t_k - T)||. Where an error is defined but the run has
+    diverged (a NaN or inf state) it is inf, never NaN, so that no check mistakes it for undefined.
     ``ctrl`` (only with ``return_states=True``) holds the controller state before step k,
     one row per sample (``design.controller_layout``).
     """
@@ -56,20 +57,20 @@ class Trajectory:
 
     @property
     def tracking_norm(self) -> np.ndarray:
-        return np.linalg.norm(self.x - self.x_delayed_ref, axis=1)
+        return _error_norm(self.x - self.x_delayed_ref)
 
     @property
     def observer_error(self) -> np.ndarray:
         m, N = self.m, self.t.size
         out = np.full(N, np.nan)
-        out[m:] = np.linalg.norm(self.x[: N - m] - self.xi_hat[m:], axis=1)
+        out[m:] = _error_norm(self.x[: N - m] - self.xi_hat[m:])
         return out
 
     @property
     def prediction_error(self) -> np.ndarray:
         m, N = self.m, self.t.size
         out = np.full(N, np.nan)
-        out[: N - m] = np.linalg.norm(self.x[m:] - self.x_p[: N - m], axis=1)
+        out[: N - m] = _error_norm(self.x[m:] - self.x_p[: N - m])
         return out
 
     @property
@@ -77,6 +78,11 @@ class Trajectory:
         """xi(t_k) = x(t_k - T), with the plant at rest at x(0) before t = 0 (the loop's initial state)."""
         m = self.m
         return np.vstack([np.repeat(self.x[:1], m, axis=0), self.x[: self.t.size - m]]) if m else self.x.copy()
+
+
+def _error_norm(diff: np.ndarray) -> np.ndarray:
+    e = np.linalg.norm(diff, axis=1)
+    return np.where(np.isfinite(e), e, np.inf)
 
 
 def _rollout(design, N, backend, with_states=True):

@@ -97,3 +97,55 @@ def test_compiled_loop_equals_the_mapaccum(design):
     both = ext.map(2, "thread", 2)(ca.horzcat(s0, s1), ca.repmat(R[:, :K], 1, 2), ca.repmat(D[:, :K], 1, 2))
     one = ext(s1, R[:, :K], D[:, :K])
     assert np.array_equal(both[1].full()[:, K:], one[1].full()) and np.array_equal(both[0].full()[:, 1], one[0].full()[:, 0])
+
+
+def test_monte_carlo_counts_a_diverged_run_as_inf(design, monkeypatch, make_certificate):
+    """A run whose state turns non-finite is flagged, its envelopes are inf wherever the error is defined
+    (never NaN, which the window maxima would skip), and validation reports it as a violation."""
+    import ncskit.simulation.monte_carlo as mc_module
+
+    real = mc_module.sample_initial_states
+
+    def with_a_nan_run(design, runs, radius=None, seed=0):
+        x0 = real(design, runs, radius, seed=seed)
+        x0[1] = np.nan
+        return x0
+
+    monkeypatch.setattr(mc_module, "sample_initial_states", with_a_nan_run)
+    a = monte_carlo(design, 3, t_final=0.2, seed=1, batch=2, chunk=100, progress=False)
+    assert list(a.diverged) == [False, True, False]
+    m_windows = design.timing.m // a.stride
+    for name in ("observer", "tracking"):
+        assert np.all(np.isinf(a.envelopes[name][1, m_windows:])), name
+        assert np.all(np.isfinite(a.envelopes[name][[0, 2], m_windows:])), name
+    assert np.all(np.isinf(a.envelopes["prediction"][1, : a.envelopes["prediction"].shape[1] - m_windows]))
+    res = validate_monte_carlo(a, make_certificate({"observer": 1.0, "prediction": 1.0, "tracking": 1.0}))
+    assert res["tracking"].runs_violating >= 1 and res["tracking"].worst_ultimate_bound == np.inf
+
+
+def test_trajectory_errors_of_a_diverged_run_are_inf(design):
+    import dataclasses
+
+    tr = simulate(design, 0.2)
+    x = tr.x.copy()
+    x[120:] = np.nan
+    bad = dataclasses.replace(tr, x=x)
+    m = design.timing.m
+    assert np.all(np.isnan(bad.observer_error[:m])) and np.all(np.isinf(bad.observer_error[120 + m:]))
+    assert np.all(np.isinf(bad.tracking_norm[120:])) and np.all(np.isfinite(bad.tracking_norm[:120]))
+    assert np.all(np.isnan(bad.prediction_error[-m:])) and np.all(np.isinf(bad.prediction_error[120 - m:-m]))
+
+
+def test_loop_function_rejects_bad_input(design):
+    import casadi as ca
+
+    from ncskit.simulation.compiled import loop_function
+
+    with pytest.raises(ValueError, match="K = 0"):
+        loop_function(design, 0)
+    x = ca.SX.sym("x", 2)
+    bad = ca.Function("bad", [x], [x])
+    with pytest.raises(ValueError, match="cache key"):
+        loop_function(design, 10, step=bad)
+    with pytest.raises(ValueError, match="a loop step must map"):
+        loop_function(design, 10, step=bad, key="bad")
