@@ -244,6 +244,34 @@ def package_peer_loop(design, t_final: float):
     return t_comp, run, X.T
 
 
+def compiled_mapaccum(design, t_final: float):
+    """``loop_step.mapaccum(2000)`` generated as C and compiled (the compiled backend of the first
+    session): (compile-or-load s, best run s) over ``t_final``."""
+    import casadi as ca
+
+    from ncskit.design.closed_loop import initial_loop_state
+    from ncskit.simulation.compiled import compile_function, rollout_function
+
+    h, n = design.timing.h, design.n
+    N = int(round(t_final / h))
+    K = 2000 if N % 2000 == 0 else N
+    start = time.perf_counter()
+    fun = compile_function(rollout_function(design, K, with_states=False), design.hash)
+    comp = time.perf_counter() - start
+    t = np.arange(N) * h
+    R = design.reference.vector(t, n)
+    D = design.scenario.disturbance_samples(t)[None, :]
+    best = np.inf
+    for _ in range(3):
+        s = ca.DM(initial_loop_state(design))
+        start = time.perf_counter()
+        for k in range(0, N, K):
+            s, G = fun(s, R[:, k:k + K], D[:, k:k + K])
+            G.full()
+        best = min(best, time.perf_counter() - start)
+    return comp, best
+
+
 def _machine() -> str:
     try:
         lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
@@ -303,6 +331,9 @@ def main(argv=None) -> int:
         f"taken before, between and after the numpy runs; worst {max(pkg_runs):.4f} s), "
         f"{pkg / (tf / design.timing.h) * 1e6:.2f} us per sample")
     say(f"    package, mapaccum on CasADi's VM: {vm:.3f} s")
+    acc_comp, acc_run = compiled_mapaccum(design, tf)
+    say(f"(a') the same loop_step as a compiled CasADi mapaccum (2000-sample chunks, the backend before the C "
+        f"driver): {acc_run:.4f} s (best of 3; compile-or-load {acc_comp:.1f} s)")
     diff = float(np.max(np.abs(X - ref.x)))
     scaled = "" if args.numpy_seconds >= tf else f" (measured over {args.numpy_seconds:g} s, scaled)"
     say(f"(b) numpy loop: {np_time:.2f} s (best of 2: {', '.join(f'{v:.2f}' for v in np_runs)}){scaled}; "
@@ -320,7 +351,8 @@ def main(argv=None) -> int:
         f"{prun:.4f} s (best of 3; compile-or-load {pcomp:.1f} s); final |x1| = {abs(Xp[-1, 0]):.3g}")
     say(f"ratios: numpy / package = {np_time / pkg:.1f}x (target >= 200x: {'met' if np_time / pkg >= 200 else 'MISSED'}); "
         f"JiTCDDE / package = {run / pkg:.2f}x (target > 1: {'met' if run / pkg > 1 else 'MISSED'}); "
-        f"VM / compiled = {vm / pkg:.1f}x; same loop: JiTCDDE / package = {run / prun:.1f}x")
+        f"VM / compiled = {vm / pkg:.1f}x; same loop: JiTCDDE / package = {run / prun:.1f}x; "
+        f"numpy / compiled mapaccum = {np_time / acc_run:.1f}x")
     if args.mc:
         from ncskit.simulation.monte_carlo import monte_carlo
 
