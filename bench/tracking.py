@@ -39,7 +39,7 @@ import numpy as np
 from ncskit.design import BENCHMARK_DESIGNS
 from ncskit.simulation.baselines import BASELINES, baseline_design
 from ncskit.simulation.monte_carlo import monte_carlo
-from ncskit.simulation.networked import simulate
+from ncskit.simulation.networked import simulate, tracking_metrics
 
 SHIPPED = "NN (shipped design)"
 TRUE = "true model"
@@ -90,18 +90,7 @@ def tube_room(design) -> float:
 def metrics(design, after: float | None = None) -> dict:
     """Steady-state figures of one run of the design's own scenario (t >= after, default t_final / 2)."""
     tr = simulate(design)
-    after = tr.t[-1] / 2 if after is None else after
-    mask = tr.t >= after
-    finite = bool(np.all(np.isfinite(tr.x)))
-    inf = float("inf")
-    e = tr.tracking_error[mask]
-    return {
-        "max_tracking": float(np.max(np.abs(e))) if finite else inf,
-        "rms_tracking": float(np.sqrt(np.mean(e**2))) if finite else inf,
-        "max_observer": float(np.nanmax(tr.observer_error[mask])) if finite else inf,
-        "max_u": float(np.max(np.abs(tr.u))) if finite else inf,
-        "wall": tr.wall_time,
-    }
+    return tracking_metrics(tr, tr.t[-1] / 2 if after is None else after)
 
 
 def bounded(design, runs: int, t_final: float, seed: int = 0, threads: int = 2) -> tuple[bool, float]:

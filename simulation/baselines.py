@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .networked import Trajectory, simulate_scenario
+from .networked import simulate_scenario, tracking_metrics
 from .scenario import Scenario, scenario_from_design
 
 __all__ = ["BASELINES", "baseline_design", "BaselineRun", "run_baselines", "baseline_table"]
@@ -57,22 +57,6 @@ class BaselineRun:
         return sorted(self.metrics, key=lambda lab: self.metrics[lab][key])
 
 
-def _metrics(traj: Trajectory, after: float) -> dict:
-    mask = traj.t >= after
-    finite = bool(np.all(np.isfinite(traj.x)))
-    inf = float("inf")
-    e = traj.tracking_error[mask]
-    return {
-        "max_tracking": float(np.max(np.abs(e))) if finite else inf,
-        "rms_tracking": float(np.sqrt(np.mean(e**2))) if finite else inf,
-        "max_tracking_norm": float(np.max(traj.tracking_norm[mask])) if finite else inf,
-        "max_observer": float(np.nanmax(traj.observer_error[mask])) if finite else inf,
-        "max_prediction": float(np.nanmax(traj.prediction_error[mask])) if finite else inf,
-        "max_u": float(np.max(np.abs(traj.u))),
-        "wall_time": traj.wall_time,
-    }
-
-
 def run_baselines(design, scenario: Scenario | None = None, after: float | None = None, labels=None,
                   backend: str = "vm", progress: bool = False) -> BaselineRun:
     """Simulate every baseline (or ``labels``) on the same ``scenario``.
@@ -104,7 +88,7 @@ def run_baselines(design, scenario: Scenario | None = None, after: float | None 
     for label in items:
         tr = simulate_scenario(baseline_design(design, label), scenario, backend=backend)
         trajs[label] = tr
-        mets[label] = _metrics(tr, after)
+        mets[label] = tracking_metrics(tr, after)
     return BaselineRun(scenario=scenario, trajectories=trajs, metrics=mets, after=after)
 
 

@@ -170,17 +170,34 @@ def simulate_scenario(design, scenario, *, return_states: bool = False, backend:
 
 
 def tracking_metrics(traj: Trajectory, after: float = 10.0) -> dict:
-    """Steady-state figures after ``after`` seconds: max/RMS of y - y_d(t-T), observer error, max |u|."""
+    """Steady-state figures after ``after`` seconds.
+
+    ``max_tracking`` and ``rms_tracking`` of y - y_d(t - T), ``max_tracking_norm`` of
+    ||x - x_d(t - T)||, ``max_observer`` and ``max_prediction`` (over the samples where they are
+    defined), ``max_u`` over the whole run, and the run's ``wall_time``. A run whose state went
+    non-finite reports inf for every error (and for max_u if u did).
+    """
     mask = traj.t >= after
     if not np.any(mask):
         raise ValueError(f"after = {after!r}: the run ends at t = {traj.t[-1]:.6g}, no samples left")
+    inf = float("inf")
+    u_finite = bool(np.all(np.isfinite(traj.u)))
+    out = {"max_u": float(np.max(np.abs(traj.u))) if u_finite else inf, "wall_time": traj.wall_time}
+    if not np.all(np.isfinite(traj.x)):
+        return {"max_tracking": inf, "rms_tracking": inf, "max_tracking_norm": inf, "max_observer": inf,
+                "max_prediction": inf, **out}
     e = traj.tracking_error[mask]
-    obs = traj.observer_error[mask]
-    finite = bool(np.all(np.isfinite(traj.x)))
     return {
-        "max_tracking": float(np.max(np.abs(e))) if finite else float("inf"),
-        "rms_tracking": float(np.sqrt(np.mean(e**2))) if finite else float("inf"),
-        "max_observer": float(np.nanmax(obs)) if finite else float("inf"),
-        "max_u": float(np.max(np.abs(traj.u))),
-        "wall_time": traj.wall_time,
+        "max_tracking": float(np.max(np.abs(e))),
+        "rms_tracking": float(np.sqrt(np.mean(e**2))),
+        "max_tracking_norm": float(np.max(traj.tracking_norm[mask])),
+        "max_observer": _nanmax(traj.observer_error[mask]),
+        "max_prediction": _nanmax(traj.prediction_error[mask]),
+        **out,
     }
+
+
+def _nanmax(e: np.ndarray) -> float:
+    """max over the defined (non-NaN) samples; NaN when none is defined."""
+    e = e[~np.isnan(e)]
+    return float(np.max(e)) if e.size else float("nan")

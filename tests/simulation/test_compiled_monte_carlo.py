@@ -134,6 +134,13 @@ def test_trajectory_errors_of_a_diverged_run_are_inf(design):
     assert np.all(np.isnan(bad.observer_error[:m])) and np.all(np.isinf(bad.observer_error[120 + m:]))
     assert np.all(np.isinf(bad.tracking_norm[120:])) and np.all(np.isfinite(bad.tracking_norm[:120]))
     assert np.all(np.isnan(bad.prediction_error[-m:])) and np.all(np.isinf(bad.prediction_error[120 - m:-m]))
+    from ncskit.simulation.networked import tracking_metrics
+
+    good, worse = tracking_metrics(tr, after=0.1), tracking_metrics(bad, after=0.1)
+    assert all(np.isfinite(v) for v in good.values())
+    for key in ("max_tracking", "rms_tracking", "max_tracking_norm", "max_observer", "max_prediction"):
+        assert worse[key] == np.inf, key
+    assert worse["max_u"] == good["max_u"]
 
 
 def test_loop_function_rejects_bad_input(design):
