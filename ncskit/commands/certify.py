@@ -31,8 +31,11 @@ def run(args) -> int:
     print(header)
     print("-" * len(header))
     for c in cert.checks:
-        print(f"{c.name:28s} {'pass' if c.passed else 'FAIL':6s} {_fmt(c.value):>12s} {c.relation:2s} "
-              f"{_fmt(c.threshold):<12s} {c.equation:7s}")
+        # "value < inf" is a feasibility check: the value is finite exactly when the LMI was solved
+        relation, threshold = ("", "(feasible)") if c.threshold == math.inf and c.relation == "<" else \
+            (c.relation, _fmt(c.threshold))
+        print(f"{c.name:28s} {'pass' if c.passed else 'FAIL':6s} {_fmt(c.value):>12s} {relation:2s} "
+              f"{threshold:<12s} {c.equation:7s}")
         if not c.passed:
             print(f"    {c.explanation}")
     print("\nradii: " + ", ".join(f"{k} {_fmt(v)}" for k, v in cert.radii.items()))

@@ -13,6 +13,8 @@ def test_certify_pendulum_writes_json(tmp_path, monkeypatch, capsys):
     assert main(["certify", PENDULUM, "--json", "c.json", "--starts", "2"]) == 0
     out = capsys.readouterr().out
     assert "gain_condition" in out and "PASSED" in out
+    lmi = next(line for line in out.splitlines() if line.startswith("adaptive_lmi"))
+    assert "(feasible)" in lmi and "inf" not in lmi  # a feasibility check reads as one, not "< inf"
     d = json.loads((tmp_path / "c.json").read_text())
     assert d["passed"] is True and d["checks"]
     (tmp_path / "mine.json").write_text("keep me")
