@@ -81,7 +81,8 @@ def run(args) -> int:
         mc = monte_carlo(design, args.mc, t_final=scenario.t_final, seed=scenario.seed, threads=args.threads,
                          backend=mc_backend, processes=args.processes)
         dist = mc.disturbance
-        mc_what = (f"x0 uniform in the ball of radius {design.scenario.initial_radius:g} around {list(design.x0)}, "
+        centre = [float(v) for v in design.x0]
+        mc_what = (f"x0 uniform in the ball of radius {design.scenario.initial_radius:g} around {centre}, "
                    f"{dist['kind']} disturbance |d| <= {dist['amplitude']:g} (cut-off {dist['omega']:g} rad/s), "
                    f"one seed per run from seed {scenario.seed}")
         print(f"\nMonte Carlo: {mc.runs} runs ({int(mc.diverged.sum())} diverged), {mc.wall_time:.1f} s wall "
