@@ -141,7 +141,8 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=runs, desc=f"monte carlo ({threads} threads, {processes} processes)", unit="run",
+        procs = f"{processes} process" + ("es" if processes != 1 else "")
+        bar = tqdm(total=runs, desc=f"monte carlo ({threads} threads, {procs})", unit="run",
                    file=sys.stderr)
     start = time.perf_counter()
     if processes == 1 or runs < 2:
