@@ -11,6 +11,8 @@ still used by the VM backend) without mapaccum's per-level state copies. The lib
 so a second process with the same design (and the same CasADi-generated source) loads it
 without compiling. The generated C is written next to it. Compilation goes to a temporary file
 first and is renamed into place, so concurrent processes never load a half-written library.
+Each load refreshes the library's modification time; compiling a new library removes the ones
+unused for ``CACHE_MAX_AGE_DAYS`` (``prune_cache``).
 
 The compiled loop evaluates exactly the same SX graph as ``design.loop_rollout``; only the
 evaluator differs (machine code instead of CasADi's virtual machine), so results agree to
@@ -21,9 +23,11 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import casadi as ca
@@ -32,7 +36,7 @@ import numpy as np
 from ncskit.design.closed_loop import loop_step
 
 __all__ = ["compiled_rollout", "CompiledRollout", "CompiledLoop", "compiled_loop", "cache_dir", "compile_function",
-           "loop_function", "rollout_function", "CFLAGS"]
+           "loop_function", "rollout_function", "prune_cache", "CFLAGS"]
 
 CFLAGS = ("-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-fPIC", "-shared")
 """IEEE-preserving optimisation flags (no -ffast-math: NaN/inf of diverging runs stay visible; no FMA
@@ -108,18 +112,76 @@ def _build(name: str, source: bytes, key: str, directory: Path | None = None) ->
     src_hash = hashlib.sha256(source + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()
     stem = f"{key[:16]}-{name}-{src_hash[:12]}"
     lib = directory / f"{stem}.so"
-    if not lib.exists():
-        c_path = directory / f"{stem}.c"
-        c_path.write_bytes(source)
-        fd, partial = tempfile.mkstemp(prefix=stem, suffix=".so.part", dir=directory)
-        os.close(fd)
-        cmd = [_compiler(), *flags, str(c_path), "-o", partial, "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            Path(partial).unlink(missing_ok=True)
-            raise ValueError(f"compiled backend: {' '.join(cmd)} failed: {proc.stderr.strip()[:500]}")
-        os.replace(partial, lib)
+    c_path = directory / f"{stem}.c"
+    if lib.exists():
+        _touch(lib)
+        _touch(c_path)
+        return lib
+    _write_atomically(c_path, source)
+    fd, partial = tempfile.mkstemp(prefix=f"{stem}.so", suffix=".part", dir=directory)
+    os.close(fd)
+    cmd = [_compiler(), *flags, str(c_path), "-o", partial, "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        Path(partial).unlink(missing_ok=True)
+        raise ValueError(f"compiled backend: {' '.join(cmd)} failed: {proc.stderr.strip()[:500]}")
+    os.replace(partial, lib)
+    prune_cache(directory=directory, keep=(lib, c_path))
     return lib
+
+
+def _touch(path: Path):
+    """Mark a cached library as used (its modification time is the cache's last-use clock)."""
+    try:
+        os.utime(path)
+    except OSError:
+        pass
+
+
+def _write_atomically(path: Path, data: bytes):
+    fd, partial = tempfile.mkstemp(prefix=path.name, suffix=".part", dir=path.parent)
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(data)
+    os.replace(partial, path)
+
+
+_CACHE_NAME = re.compile(r"^[^/]+-[A-Za-z0-9_]+-[0-9a-f]{12}\.(so|c)$")
+_PARTIAL_NAME = re.compile(r"^[^/]+-[A-Za-z0-9_]+-[0-9a-f]{12}\.(so|c).*\.part$")
+
+CACHE_MAX_AGE_DAYS = 30.0
+"""Libraries (and their C) unused for this long are removed whenever a new one is compiled."""
+
+
+def prune_cache(max_age_days: float = CACHE_MAX_AGE_DAYS, directory: Path | None = None, keep=()) -> list[Path]:
+    """Remove compiled libraries and their C sources not used for ``max_age_days``; returns what was removed.
+
+    A library's modification time is refreshed each time it is loaded, so only libraries that no
+    process has asked for in that time go (a process that has one loaded keeps its mapping).
+    Leftover partial files of interrupted compiles older than a day go as well.
+    """
+    if not np.isfinite(max_age_days) or max_age_days < 0:
+        raise ValueError(f"max_age_days = {max_age_days!r}: need a finite age >= 0")
+    directory = _cache_directory(directory)
+    now = time.time()
+    keep = {Path(k).resolve() for k in keep}
+    removed = []
+    for path in directory.iterdir():
+        if path.resolve() in keep or not path.is_file():
+            continue
+        # only names this module writes: <key>-<function>-<12 hex of the source hash>.so/.c (+ ".part")
+        if _CACHE_NAME.match(path.name):
+            limit = max_age_days * 86400.0
+        elif _PARTIAL_NAME.match(path.name):
+            limit = 86400.0
+        else:
+            continue
+        try:
+            if now - path.stat().st_mtime > limit:
+                path.unlink()
+                removed.append(path)
+        except OSError:  # removed meanwhile by another process
+            pass
+    return removed
 
 
 def _load(name: str, source: bytes, key: str, directory: Path | None = None) -> ca.Function:

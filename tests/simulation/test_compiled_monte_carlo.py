@@ -16,9 +16,9 @@ def test_compile_cache(tmp_path):
     assert float(g(3.0)) == 10.0
     libs = list(tmp_path.glob("abc-ncs_test_sq-*.so"))
     assert len(libs) == 1
-    mtime = libs[0].stat().st_mtime_ns
+    inode = libs[0].stat().st_ino
     compile_function(f, "abc", tmp_path)
-    assert libs[0].stat().st_mtime_ns == mtime
+    assert libs[0].stat().st_ino == inode  # loaded from the cache, not rebuilt (a rebuild renames a new file in)
 
 
 def test_compiled_equals_vm(design):
@@ -156,3 +156,35 @@ def test_loop_function_rejects_bad_input(design):
         loop_function(design, 10, step=bad)
     with pytest.raises(ValueError, match="a loop step must map"):
         loop_function(design, 10, step=bad, key="bad")
+
+
+def test_compile_cache_prunes_what_nobody_used(tmp_path):
+    import os
+    import time
+
+    import casadi as ca
+
+    from ncskit.simulation.compiled import prune_cache
+
+    x = ca.SX.sym("x")
+    used = compile_function(ca.Function("ncs_used", [x], [x + 1]), "abc", tmp_path)
+    lib_used = next(tmp_path.glob("abc-ncs_used-*.so"))
+    old = time.time() - 40 * 86400
+    stale = [tmp_path / "zzz-old-000000000000.so", tmp_path / "zzz-old-000000000000.c",
+             tmp_path / "zzz-old-000000000000.so8f3k2.part"]
+    for p in stale:
+        p.write_text("stale")
+        os.utime(p, (old, old))
+    others = [tmp_path / "notes.txt", tmp_path / "mine.c", tmp_path / "y.so.part"]  # not names ncskit writes
+    for p in others:
+        p.write_text("not ours")
+        os.utime(p, (old, old))
+    os.utime(lib_used, (old, old))
+    compile_function(ca.Function("ncs_used", [x], [x + 1]), "abc", tmp_path)  # a load marks it used
+    assert time.time() - lib_used.stat().st_mtime < 3600
+    compile_function(ca.Function("ncs_new", [x], [x * 3]), "abc", tmp_path)  # a compile prunes
+    assert not any(p.exists() for p in stale)
+    assert lib_used.exists() and all(p.exists() for p in others) and float(used(2.0)) == 3.0
+    assert prune_cache(0.0, tmp_path, keep=list(tmp_path.iterdir())) == []
+    with pytest.raises(ValueError, match="max_age_days"):
+        prune_cache(-1.0, tmp_path)
