@@ -153,7 +153,7 @@ class RBFBasis:
         zs, powers = [], []
         for j, ((c0, eta, delta, span), p) in enumerate(zip(self._ratio_axes, self.grid_shape)):
             zs.append((x[j] - c0) * (1.0 / eta))
-            # r_j = exp(a x_j + b) with the clamp on x_j: the shortest path into exp (the loop step
+            # r_j = exp(a x_j - b) with the clamp on x_j: the shortest path into exp (the loop step
             # is latency-bound along its RK4 stages); fmin drops a NaN here, B below keeps it
             a = delta / eta
             x_hi = c0 + eta * (span + _Z_CLAMP)

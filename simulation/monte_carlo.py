@@ -26,6 +26,7 @@ import numpy as np
 from ncskit.design.closed_loop import initial_loop_state
 from ncskit.design.layout import diag_layout
 
+from .networked import error_norms
 from .scenario import Disturbance, sample_initial_states
 from .validation import RADII, check_radius
 
@@ -232,15 +233,13 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
         X, XI, XP = XX[:, :N, :n], XX[:, :N, n:2 * n], XX[:, :N, 2 * n:]
         bad = ~np.all(np.isfinite(X), axis=(1, 2))
         diverged[b0:b0 + B] = bad
+        # NaN where an error is undefined, inf where the run diverged (error_norms)
         obs = np.full((B, N), np.nan)
-        obs[:, m:] = _norms(X[:, : N - m] - XI[:, m:])
+        obs[:, m:] = error_norms(X[:, : N - m] - XI[:, m:])
         pred = np.full((B, N), np.nan)
-        pred[:, : N - m] = _norms(X[:, m:] - XP[:, : N - m])
-        track = _norms(X - xd[None])
-        for name, e, defined in (("observer", obs, np.s_[:, m:]), ("prediction", pred, np.s_[:, : N - m]),
-                                 ("tracking", track, np.s_[:, :])):
-            part = e[defined]
-            np.copyto(part, np.inf, where=~np.isfinite(part))  # a diverged (NaN/inf) sample counts as inf
+        pred[:, : N - m] = error_norms(X[:, m:] - XP[:, : N - m])
+        track = error_norms(X - xd[None])
+        for name, e in (("observer", obs), ("prediction", pred), ("tracking", track)):
             env[name][b0:b0 + B] = _window_max(e, stride, W)
     return env, diverged
 
@@ -281,11 +280,6 @@ def _run_in_processes(job: _Job, x0s, seeds, processes: int, bar=None):
     finally:
         _FORKED.clear()
     return env, diverged
-
-
-def _norms(a: np.ndarray) -> np.ndarray:
-    """Euclidean norms over the last axis (NaN and inf propagate)."""
-    return np.sqrt(np.einsum("...i,...i->...", a, a))
 
 
 def _window_max(e: np.ndarray, stride: int, W: int) -> np.ndarray:

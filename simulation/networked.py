@@ -57,20 +57,20 @@ class Trajectory:
 
     @property
     def tracking_norm(self) -> np.ndarray:
-        return _error_norm(self.x - self.x_delayed_ref)
+        return error_norms(self.x - self.x_delayed_ref)
 
     @property
     def observer_error(self) -> np.ndarray:
         m, N = self.m, self.t.size
         out = np.full(N, np.nan)
-        out[m:] = _error_norm(self.x[: N - m] - self.xi_hat[m:])
+        out[m:] = error_norms(self.x[: N - m] - self.xi_hat[m:])
         return out
 
     @property
     def prediction_error(self) -> np.ndarray:
         m, N = self.m, self.t.size
         out = np.full(N, np.nan)
-        out[: N - m] = _error_norm(self.x[m:] - self.x_p[: N - m])
+        out[: N - m] = error_norms(self.x[m:] - self.x_p[: N - m])
         return out
 
     @property
@@ -80,8 +80,9 @@ class Trajectory:
         return np.vstack([np.repeat(self.x[:1], m, axis=0), self.x[: self.t.size - m]]) if m else self.x.copy()
 
 
-def _error_norm(diff: np.ndarray) -> np.ndarray:
-    e = np.linalg.norm(diff, axis=1)
+def error_norms(diff: np.ndarray) -> np.ndarray:
+    """Euclidean norms over the last axis; a non-finite one (a diverged run) is inf, never NaN."""
+    e = np.sqrt(np.einsum("...i,...i->...", diff, diff))
     return np.where(np.isfinite(e), e, np.inf)
 
 
