@@ -4,7 +4,8 @@ One concept per module:
 
 - ``networked``: ``simulate`` / ``simulate_scenario`` -> ``Trajectory`` (exact shift-register delays,
   zero-order hold), ``tracking_metrics``;
-- ``compiled``: the same loop as gcc-compiled C (CasADi code generation, cached by design hash);
+- ``compiled``: the same loop as gcc-compiled C (CasADi-generated loop step driven by a C loop,
+  cached by design hash);
 - ``scenario``: seeded scenarios and disturbance profiles (sine, step, band-limited random);
 - ``baselines``: the six baselines of one design on one scenario;
 - ``crosscheck``: CVODES (``casadi.integrator``) against the RK4-stepped plant;
