@@ -40,6 +40,7 @@ from ncskit.design import BENCHMARK_DESIGNS
 from ncskit.simulation.baselines import BASELINES, baseline_design
 from ncskit.simulation.monte_carlo import monte_carlo
 from ncskit.simulation.networked import simulate, tracking_metrics
+from ncskit.verification.delay_margin import bisect_largest
 
 SHIPPED = "NN (shipped design)"
 TRUE = "true model"
@@ -138,13 +139,7 @@ def delay_margin(design, runs: int, t_final: float, resolution: float, t_max: fl
             if hi >= j_max:
                 return hi * unit * h, False
             lo, hi = hi, min(2 * hi, j_max)
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo * unit * h, True
+    return bisect_largest(ok, lo, hi) * unit * h, True
 
 
 def fmt_ratio(x: float) -> str:

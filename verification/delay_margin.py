@@ -1,7 +1,19 @@
 """``certified_delay_margin``: the largest T = m h (bisection on m) at which every check passes."""
 from __future__ import annotations
 
-__all__ = ["certified_delay_margin"]
+__all__ = ["certified_delay_margin", "bisect_largest"]
+
+
+def bisect_largest(ok, lo: int, hi: int) -> int:
+    """Largest integer j in [lo, hi) with ``ok(j)``, by bisection, given that ``ok(lo)`` holds (or lo is a
+    sentinel below every candidate), ``ok(hi)`` fails and ``ok`` is monotone (true, then false)."""
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def certified_delay_margin(design, T_max: float | None = None, starts: int = 4) -> float:
@@ -27,11 +39,4 @@ def certified_delay_margin(design, T_max: float | None = None, starts: int = 4) 
         return 0.0
     if ok(m_hi):
         return m_hi * h
-    lo, hi = 1, m_hi
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo * h
+    return bisect_largest(ok, 1, m_hi) * h

@@ -40,3 +40,18 @@ def test_delay_margin_bisection(monkeypatch, pendulum):
     assert len(calls) <= 12
     monkeypatch.setattr(certifier, "certify", lambda d, starts=2: SimpleNamespace(passed=False))
     assert certified_delay_margin(pendulum, T_max=0.2) == 0.0
+
+
+def test_bisect_largest_finds_the_last_passing_integer():
+    from ncskit.verification.delay_margin import bisect_largest
+
+    for edge in range(1, 40):
+        calls = []
+
+        def ok(j, edge=edge):
+            calls.append(j)
+            return j <= edge
+
+        assert bisect_largest(ok, 1, 40) == edge
+        assert len(calls) <= 6 and all(1 < j < 40 for j in calls)
+    assert bisect_largest(lambda j: False, 0, 5) == 0
