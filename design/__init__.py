@@ -14,7 +14,7 @@ from .closed_loop import (
     plant_step,
 )
 from .design import DESIGN_FORMAT, Design, load_design, save_design
-from .layout import Layout, aux_layout, diag_layout
+from .layout import Layout, aux_layout, diag_layout, weight_layout
 from .model import NNModel, TrueModel, regressor, rk4
 from .observer import ObserverGains, design_observer
 from .plant import Box, Plant

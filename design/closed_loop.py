@@ -31,7 +31,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .layout import ControllerLayout, Layout, LoopLayout, aux_layout, diag_layout
+from .layout import Layout, aux_layout, controller_state_layout, diag_layout, loop_state_layout
 from .model import NNModel, TrueModel, regressor, rk4
 
 __all__ = [
@@ -57,11 +57,18 @@ def _cached(kind: str, design, build, *extra):
 
 
 def controller_layout(design) -> Layout:
-    return ControllerLayout(design.n, design.regressor_size, design.timing.m, design.predictor.kind == "smith")
+    m = design.timing.m
+    extra = (("zbuf", (2 * m + 1) * design.n),) if design.predictor.kind == "smith" else ()
+    return controller_state_layout(design.n, design.regressor_size, m, extra)
 
 
 def loop_layout(design) -> Layout:
-    return LoopLayout(design.n, controller_layout(design), design.timing.m)
+    return loop_state_layout(design.n, controller_layout(design), design.timing.m)
+
+
+def _shift_in(new, line):
+    """A shift register of len(line) entries after step k: [new, line[:-1]] (empty stays empty)."""
+    return ca.vertcat(new, line)[: line.shape[0]]
 
 
 def _sat(x, lo, hi):
@@ -156,6 +163,7 @@ def _build_controller_step(design) -> ca.Function:
         zeta_next = ca.mtimes(A_bar, zeta) + drive
     else:
         learn_drive = (step * y_tilde) * regressor(design, xi, v)
+        zeta_next = ca.SX(0, 1)
     if kind == "true_model":
         W_next = W
     else:
@@ -166,18 +174,12 @@ def _build_controller_step(design) -> ca.Function:
         else:
             W_next = W0 + dW * (ad.radius / ca.fmax(ca.norm_2(dW), ad.radius))
 
-    parts = [xi_next]
-    if n > 1:
-        parts.append(ca.reshape(zeta_next, (n - 1) * p, 1))
-    parts.append(W_next)
-    if m > 0:
-        parts.append(ca.vertcat(u, ubuf[: 2 * m - 1]))
+    extra = {}
     if kind == "smith":
         z_next = rk4(model.held(u), zbuf[:, 0], h, q)
-        parts.append(ca.vertcat(z_next, ca.reshape(zbuf[:, : 2 * m], n * 2 * m, 1)))
-    state_next = ca.vertcat(*parts)
-    aux = ca.vertcat(x_p, y_tilde, u_raw, g_clip, f_hat, s)
-    assert state_next.shape[0] == lay.size and aux.shape[0] == aux_layout(n).size
+        extra["zbuf"] = ca.horzcat(z_next, zbuf[:, : 2 * m])
+    state_next = lay.pack_sx(xi_hat=xi_next, zeta=zeta_next, W=W_next, ubuf=_shift_in(u, ubuf), **extra)
+    aux = aux_layout(n).pack_sx(x_p=x_p, y_tilde=y_tilde, u_raw=u_raw, g_hat=g_clip, f_hat=f_hat, s=s)
     u, state_next, aux = ca.cse([u, state_next, aux])
     return ca.Function(
         "ncs_controller_step",
@@ -226,15 +228,12 @@ def _build_loop_step(design) -> ca.Function:
     u, c_next, aux = ctrl(y_m, r, 1.0, c)
     u_applied = uline[m - 1] if m > 0 else u
     x_next = pstep(x, u_applied, d)
-    parts = [x_next, c_next]
-    if m > 0:
-        parts += [ca.vertcat(y_now, yline[: m - 1]), ca.vertcat(u, uline[: m - 1])]
-    state_next = ca.vertcat(*parts)
+    state_next = lay.pack_sx(x=x_next, ctrl=c_next, yline=_shift_in(y_now, yline), uline=_shift_in(u, uline))
     al = aux_layout(n)
-    W = clay.get(c, "W")
-    diag = ca.vertcat(u, u_applied, y_m, x, clay.get(c, "xi_hat"), al.get(aux, "x_p"), al.get(aux, "y_tilde"),
-                      al.get(aux, "u_raw"), al.get(aux, "g_hat"), al.get(aux, "s"), ca.norm_2(W))
-    assert diag.shape[0] == diag_layout(n).size
+    diag = diag_layout(n).pack_sx(
+        u=u, u_applied=u_applied, y_m=y_m, x=x, xi_hat=clay.get(c, "xi_hat"), x_p=al.get(aux, "x_p"),
+        y_tilde=al.get(aux, "y_tilde"), u_raw=al.get(aux, "u_raw"), g_hat=al.get(aux, "g_hat"), s=al.get(aux, "s"),
+        W_norm=ca.norm_2(clay.get(c, "W")))
     state_next, diag = ca.cse([state_next, diag])
     return ca.Function("ncs_loop_step", [state, r, d], [state_next, diag], ["state", "ref", "d"],
                        ["state_next", "diag"])

@@ -12,6 +12,7 @@ import numpy as np
 import tomli_w
 
 from .basis import RBFBasis
+from .layout import weight_layout
 from .observer import ObserverGains, design_observer
 from .plant import Plant
 from .plant_registry import build_plant
@@ -171,9 +172,8 @@ class Design:
 
     @property
     def regressor_size(self) -> int:
-        """p = l (learn f only) or 2 l (learn f and g)."""
-        l = int(np.prod(self.basis_settings.points))
-        return l if self.adaptation.learn == "f_only" else 2 * l
+        """p = l (learn f only) or 2 l (learn f and g): the length of W = [W_f; W_g] (``weight_layout``)."""
+        return weight_layout(self).size
 
     @property
     def prior(self) -> np.ndarray:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .layout import weight_layout
 __all__ = ["regressor", "NNModel", "TrueModel", "rk4"]
 
 
@@ -28,13 +29,13 @@ class NNModel:
         self.design = design
         self.W = W
         self.A_s = ca.DM(design.gains.A_s)
-        self.l = design.basis.size
+        self._split = weight_layout(design)
         self._folded = {}
 
     def _weights(self, part: str):
         """W_f or W_g, folded once for ``basis.weighted_sum(..., folded=True)``."""
         if part not in self._folded:
-            W = self.W[: self.l] if part == "f" else self.W[self.l : 2 * self.l]
+            W = self._split.get(self.W, "W_" + part)
             self._folded[part] = self.design.basis.fold_weights(W)
         return self._folded[part]
 

@@ -184,7 +184,8 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
     n = design.n
     t = np.arange(N) * design.timing.h
     lay = diag_layout(n)
-    sx, si, sp = lay.slice("x"), lay.slice("xi_hat"), lay.slice("x_p")
+    # the diagnostics' x, xi_hat and x_p, gathered in one copy per chunk
+    fields = np.concatenate([np.arange(lay.size)[lay.slice(name)] for name in ("x", "xi_hat", "x_p")])
     runs = len(seeds)
     env = {name: np.full((runs, W), np.nan) for name in RADII}
     diverged = np.zeros(runs, dtype=bool)
@@ -216,8 +217,6 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
         D = np.zeros((B, total))
         for j in range(B):
             D[j, :N] = disturbance.samples(t, int(seeds[b0 + j]))
-        # x, xi_hat and x_p are adjacent in the diagnostics: one copy per chunk
-        assert sx.stop == si.start and si.stop == sp.start
         XX = np.empty((B, total, 3 * n))
         G = G_out.reshape(B, K, n_diag)
         for k in range(0, total, K):
@@ -226,7 +225,7 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
             evaluate()
             if buf.ret():
                 raise RuntimeError(f"monte_carlo: the loop evaluation failed (status {buf.ret()})")
-            XX[:, k:k + K] = G[:, :, sx.start:sp.stop]
+            XX[:, k:k + K] = G[:, :, fields]
             S_in[:] = S_out
             if bar is not None:
                 bar.update(B * K / total)
