@@ -55,14 +55,14 @@ def numpy_loop(design, t_final: float):
     centers, widths = design.basis.centers, design.basis.widths
     inv2w2 = 0.5 / widths**2
     ad, ctl, plant = design.adaptation, design.controller, design.plant
-    g_c, gamma, sigma, rad = ad.g_c, ad.gamma, ad.sigma, ad.radius
+    g_c, gamma, sigma, rad = ad.g_c, ad.gamma, ad.sigma, ad.rho
     W0 = design.prior.copy()
     lam, k_gain, g_lo, Lam = np.asarray(ctl.lam, float), ctl.k, ctl.g_lo, ctl.Lambda
     u_max = plant.u_max
     g_d = float(plant.g_d_function()(np.zeros(n)))  # constant for the pendulum
     pr = plant.params
     ga, mc, mp, l = pr["g_a"], pr["m_c"], pr["m"], pr["l"]
-    steps = design.predictor.substeps
+    steps = design.predictor.blocks
     r = 2 * m // steps
 
     def phi(x):
@@ -299,7 +299,7 @@ def main(argv=None) -> int:
     design = pendulum_design()
     tf = args.t_final
     lines = [f"Machine:\n{_machine()}", f"Loop: pendulum benchmark, {tf:g} s, h = 1 ms ({int(tf / 1e-3)} samples), "
-             f"T = 50 ms, predictor {design.predictor.kind} ({design.predictor.substeps} sub-steps)"]
+             f"T = 50 ms, predictor {design.predictor.kind} ({design.predictor.blocks} rollout blocks)"]
 
     def say(msg):
         print(msg, flush=True)

@@ -13,7 +13,7 @@ random disturbances with |d| <= b_d). "Bounded" means every run stays finite and
 around the reference tube: for t >= t_mc / 2, ||x(t) - x_d(t - T)|| <= rho, where rho is the radius of the
 largest ball around every point of the reference tube that fits in Omega. The margin is found by doubling T
 from the design's delay until a failure and then bisecting on a grid of ``--resolution`` seconds (T = m h, the
-rollout keeps the design's sub-step length 2m/substeps samples, so the grid step is adjusted until 2m is a
+rollout keeps the design's block length 2m/blocks samples, so the grid step is adjusted until 2m is a
 multiple of it). Bisection assumes boundedness is monotone in T; the log of every evaluated T is printed.
 
 Machine-readable lines::
@@ -60,21 +60,21 @@ def method_design(design, label: str):
 
 
 def substep_samples(design) -> int:
-    """Samples per rollout sub-step, r = 2m / substeps (5 for the shipped designs)."""
+    """Samples per rollout block, r = 2m / blocks (5 for the shipped designs)."""
     m = design.timing.m
-    return max(1, (2 * m) // design.predictor.substeps) if m else 1
+    return max(1, (2 * m) // design.predictor.blocks) if m else 1
 
 
 def at_delay(design, T: float):
-    """``design`` with one-way delay T (a multiple of h), keeping the rollout's sub-step length."""
+    """``design`` with one-way delay T (a multiple of h), keeping the rollout's block length."""
     h = design.timing.h
     r = substep_samples(design)
     m = int(round(T / h))
     if m == 0:
         return design.with_(timing={"T": 0.0})
     if (2 * m) % r:
-        raise ValueError(f"T = {T!r}: 2T/h = {2 * m} is not a multiple of the sub-step length {r}")
-    return design.with_(timing={"T": m * h}, predictor={"substeps": 2 * m // r})
+        raise ValueError(f"T = {T!r}: 2T/h = {2 * m} is not a multiple of the block length {r}")
+    return design.with_(timing={"T": m * h}, predictor={"blocks": 2 * m // r})
 
 
 def tube_room(design) -> float:

@@ -15,7 +15,7 @@ r_k = (y_d, y_d', ..., y_d^(n)) at t_k::
 Predictors (``predictor.kind``):
 
 - ``rollout``: Z(0) = xi_hat, integrate the NN model over 2T with the stored inputs in
-  ``substeps`` steps (each ``rk4_substeps`` RK4 steps over its r = 2m/substeps samples, with the mean input of
+  ``blocks`` blocks (each ``rk4_substeps`` RK4 steps over its r = 2m/blocks samples, with the mean input of
   its samples), x_p = Z(2T).
 - ``rollout_innovation``: the same with L y~ added to the model over the whole horizon.
 - ``smith``: x_p = z_k + xi_hat - z_{k-2m}, z the delay-free NN model driven by u.
@@ -95,11 +95,11 @@ def _control_law(design, model, x_p, r):
 
 
 def _rollout(design, model, z0, u_chrono, extra=None):
-    """Integrate ``model`` over the 2m stored samples in ``predictor.substeps`` steps."""
+    """Integrate ``model`` over the 2m stored samples in ``predictor.blocks`` blocks."""
     m2 = len(u_chrono)
     if m2 == 0:
         return z0
-    steps = design.predictor.substeps
+    steps = design.predictor.blocks
     r = m2 // steps
     h = design.timing.h
     z = z0
@@ -170,9 +170,9 @@ def _build_controller_step(design) -> ca.Function:
         W0 = ca.DM(design.prior)
         dW = (1.0 - step * ad.sigma) * (W - W0) + learn_drive
         if ad.projection == "box":
-            W_next = W0 + _sat(dW, -ad.radius, ad.radius)
+            W_next = W0 + _sat(dW, -ad.rho, ad.rho)
         else:
-            W_next = W0 + dW * (ad.radius / ca.fmax(ca.norm_2(dW), ad.radius))
+            W_next = W0 + dW * (ad.rho / ca.fmax(ca.norm_2(dW), ad.rho))
 
     extra = {}
     if kind == "smith":

@@ -12,6 +12,7 @@ import numpy as np
 import tomli_w
 
 from .basis import RBFBasis
+from .file_format import DESIGN_FORMAT, rename_section, renamed_hint, upgrade_design_dict, warn_renamed
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
 from .plant import Plant
@@ -19,8 +20,8 @@ from .plant_registry import build_plant
 from .settings import (
     AdaptationSettings,
     BasisSettings,
+    CompanionSettings,
     ControllerSettings,
-    ModelSettings,
     ObserverSettings,
     PlantSettings,
     PredictorSettings,
@@ -31,12 +32,10 @@ from .settings import (
 
 __all__ = ["Design", "load_design", "save_design", "DESIGN_FORMAT"]
 
-DESIGN_FORMAT = "ncskit-design/1"
-
 _SECTIONS = {
     "plant": PlantSettings,
     "timing": TimingSettings,
-    "model": ModelSettings,
+    "companion": CompanionSettings,
     "basis": BasisSettings,
     "observer": ObserverSettings,
     "adaptation": AdaptationSettings,
@@ -59,7 +58,7 @@ class Design:
 
     plant_settings: PlantSettings
     timing: TimingSettings
-    model: ModelSettings
+    companion: CompanionSettings
     basis_settings: BasisSettings
     observer: ObserverSettings
     adaptation: AdaptationSettings
@@ -71,7 +70,7 @@ class Design:
     def __post_init__(self):
         n = len(self.plant_settings.omega_lo)
         checks = [
-            ("model.poles", len(self.model.poles), n),
+            ("companion.poles", len(self.companion.poles), n),
             ("basis.lo", len(self.basis_settings.lo), n),
             ("observer.filter_roots", len(self.observer.filter_roots), n - 1),
             ("controller.lam", len(self.controller.lam), n - 1),
@@ -84,9 +83,9 @@ class Design:
         if self.scenario.xhat0 and len(self.scenario.xhat0) != n:
             raise ValueError(f"scenario.xhat0 = {list(self.scenario.xhat0)!r}: need n = {n} values")
         m = self.timing.m
-        if m > 0 and (2 * m) % self.predictor.substeps != 0:
+        if m > 0 and (2 * m) % self.predictor.blocks != 0:
             raise ValueError(
-                f"predictor.substeps = {self.predictor.substeps}: must divide the horizon 2T/h = {2 * m} samples"
+                f"predictor.blocks = {self.predictor.blocks}: must divide the horizon 2T/h = {2 * m} samples"
             )
         p = self.regressor_size
         if self.adaptation.prior and len(self.adaptation.prior) != p:
@@ -102,26 +101,26 @@ class Design:
 
     # construction ----------------------------------------------------------------------------------
     @classmethod
-    def from_dict(cls, data: dict) -> "Design":
+    def from_dict(cls, data: dict, source: str = "design") -> "Design":
         """Build from the TOML-shaped dict ``{"plant": {...}, "timing": {...}, ...}``."""
-        data = dict(data)
-        data.pop("format", None)
+        data = upgrade_design_dict(data, source)
+        unknown = sorted(set(data) - set(_SECTIONS))
+        if unknown:
+            raise ValueError(f"{source}: unknown section(s) {unknown!r}; known: {list(_SECTIONS)!r}"
+                             + renamed_hint(unknown))
         missing = [s for s in _SECTIONS if s not in data and s not in ("scenario",)]
         if missing:
-            raise ValueError(f"design: missing section(s) {missing!r}")
-        unknown = set(data) - set(_SECTIONS)
-        if unknown:
-            raise ValueError(f"design: unknown section(s) {sorted(unknown)!r}; known: {list(_SECTIONS)!r}")
+            raise ValueError(f"{source}: missing section(s) {missing!r}")
         parts = {}
         for section, klass in _SECTIONS.items():
             value = data.get(section, {})
             if not isinstance(value, dict):
-                raise ValueError(f"design: section [{section}] must be a table, got {value!r}")
+                raise ValueError(f"{source}: section [{section}] must be a table, got {value!r}")
             parts[section] = klass.from_dict(value)
         return cls(
             plant_settings=parts["plant"],
             timing=parts["timing"],
-            model=parts["model"],
+            companion=parts["companion"],
             basis_settings=parts["basis"],
             observer=parts["observer"],
             adaptation=parts["adaptation"],
@@ -132,7 +131,7 @@ class Design:
         )
 
     def to_dict(self) -> dict:
-        out = {"format": DESIGN_FORMAT}
+        out = _DesignDict(format=DESIGN_FORMAT)
         for section, attr in zip(_SECTIONS, (f.name for f in fields(self))):
             out[section] = getattr(self, attr).to_dict()
         return out
@@ -141,6 +140,9 @@ class Design:
         """Copy with whole sections or single keys replaced: ``d.with_(timing={"T": 0.08})``."""
         data = self.to_dict()
         for section, value in changes.items():
+            section, value, renamed = rename_section(section, value)
+            for change in renamed:
+                warn_renamed(*change.split(" -> "))
             if section not in _SECTIONS:
                 raise ValueError(f"design: unknown section {section!r}; known: {list(_SECTIONS)!r}")
             # A key that is an alternative spelling of the whole section (observer.poles) replaces it.
@@ -149,6 +151,12 @@ class Design:
             else:
                 data[section] = {**data[section], **value}
         return Design.from_dict(data)
+
+    @property
+    def model(self) -> CompanionSettings:
+        """The ncskit-design/1 name of ``companion`` (``DeprecationWarning``)."""
+        warn_renamed("Design.model", "Design.companion")
+        return self.companion
 
     # derived parts ---------------------------------------------------------------------------------
     @property
@@ -168,7 +176,7 @@ class Design:
 
     @cached_property
     def gains(self) -> ObserverGains:
-        return design_observer(self.model.poly, self.observer.filter_roots, self.observer.alpha0)
+        return design_observer(self.companion.poly, self.observer.filter_roots, self.observer.alpha0)
 
     @property
     def regressor_size(self) -> int:
@@ -207,15 +215,24 @@ class Design:
         return tomli_w.dumps(self.to_dict())
 
     @classmethod
-    def from_toml(cls, text: str) -> "Design":
+    def from_toml(cls, text: str, source: str = "design file") -> "Design":
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"design file: not valid TOML ({exc})") from None
-        fmt = data.get("format", DESIGN_FORMAT)
-        if fmt != DESIGN_FORMAT:
-            raise ValueError(f"design file: format = {fmt!r}, this ncskit reads {DESIGN_FORMAT!r}")
-        return cls.from_dict(data)
+        data.setdefault("format", DESIGN_FORMAT)
+        return cls.from_dict(data, source)
+
+
+class _DesignDict(dict):
+    """``Design.to_dict``'s dict: a section asked for by its ncskit-design/1 name is found by its current one."""
+
+    def __missing__(self, key):
+        new, _, _ = rename_section(key, None)
+        if new == key or new not in self:
+            raise KeyError(key)
+        warn_renamed(f"[{key}]", f"[{new}]")
+        return self[new]
 
 
 def load_design(path) -> Design:
@@ -223,7 +240,7 @@ def load_design(path) -> Design:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"design file {str(path)!r}: no such file")
-    return Design.from_toml(path.read_text())
+    return Design.from_toml(path.read_text(), str(path))
 
 
 def save_design(design: Design, path, overwrite: bool = False) -> Path:

@@ -10,12 +10,13 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .file_format import renamed_hint, warn_renamed
 from .polynomials import poly_from_roots, require_finite, require_hurwitz
 
 __all__ = [
     "PlantSettings",
     "TimingSettings",
-    "ModelSettings",
+    "CompanionSettings",
     "BasisSettings",
     "ObserverSettings",
     "AdaptationSettings",
@@ -86,7 +87,8 @@ class _Settings:
         known = {f.name for f in fields(cls)}
         unknown = set(data) - known
         if unknown:
-            raise ValueError(f"[{cls.section}] unknown key(s) {sorted(unknown)!r}; known: {sorted(known)!r}")
+            raise ValueError(f"[{cls.section}] unknown key(s) {sorted(unknown)!r}; known: {sorted(known)!r}"
+                             + renamed_hint(sorted(unknown), cls.section))
         return cls(**data)
 
 
@@ -142,15 +144,19 @@ class TimingSettings(_Settings):
 
 
 @dataclass(frozen=True)
-class ModelSettings(_Settings):
-    """Roots of s^n + a1 s^(n-1) + ... + an, the Hurwitz polynomial behind A_s (eq. 3)."""
+class CompanionSettings(_Settings):
+    """Poles of the companion matrix A_s (eq. 3): the roots of its Hurwitz polynomial s^n + a1 s^(n-1) + ... + an.
 
-    section = "model"
+    The plant is written as x' = A_s x + b [f0(x) + g(x) u + d] with f0 = f - [A_s x]_n; A_s is the
+    design's choice of the known linear part, not a model of the plant.
+    """
+
+    section = "companion"
     poles: tuple[float, ...]
 
     def __post_init__(self):
-        object.__setattr__(self, "poles", _tuple("model.poles", self.poles))
-        require_hurwitz("model.poles", poly_from_roots(self.poles))
+        object.__setattr__(self, "poles", _tuple("companion.poles", self.poles))
+        require_hurwitz("companion.poles", poly_from_roots(self.poles))
 
     @property
     def poly(self) -> np.ndarray:
@@ -233,8 +239,8 @@ class ObserverSettings(_Settings):
 class AdaptationSettings(_Settings):
     """Adaptive law W' = Proj(Gamma [psi_f y~ - sigma (W - W0)]), Gamma = gamma I.
 
-    ``projection = "box"`` keeps ``|W_i - W0_i| <= radius``; ``"ball"`` keeps ``||W - W0|| <= radius``.
-    An empty ``prior`` means W0 = 0.
+    ``projection = "box"`` keeps ``|W_i - W0_i| <= rho``; ``"ball"`` keeps ``||W - W0|| <= rho`` (rho, the
+    projection radius). An empty ``prior`` means W0 = 0.
     """
 
     section = "adaptation"
@@ -243,7 +249,7 @@ class AdaptationSettings(_Settings):
     gamma: float = 2e4
     sigma: float = 1e-4
     projection: str = "box"
-    radius: float = 50.0
+    rho: float = 50.0
     prior: tuple[float, ...] = ()
 
     def __post_init__(self):
@@ -254,22 +260,34 @@ class AdaptationSettings(_Settings):
         object.__setattr__(self, "g_c", _scalar("adaptation.g_c", self.g_c))
         object.__setattr__(self, "gamma", _scalar("adaptation.gamma", self.gamma, nonneg=True))
         object.__setattr__(self, "sigma", _scalar("adaptation.sigma", self.sigma, nonneg=True))
-        object.__setattr__(self, "radius", _scalar("adaptation.radius", self.radius, positive=True))
+        object.__setattr__(self, "rho", _scalar("adaptation.rho", self.rho, positive=True))
         object.__setattr__(self, "prior", _tuple("adaptation.prior", self.prior) if len(self.prior) else ())
+
+    @property
+    def radius(self) -> float:
+        """The ncskit-design/1 name of ``rho`` (``DeprecationWarning``)."""
+        warn_renamed("adaptation.radius", "adaptation.rho")
+        return self.rho
 
 
 @dataclass(frozen=True)
 class PredictorSettings(_Settings):
-    """Which predictor, and how many integration sub-steps the 2T rollout uses (must divide 2m)."""
+    """Which predictor, and in how many input blocks the 2T rollout integrates (must divide 2m)."""
 
     section = "predictor"
     kind: str = "rollout"
-    substeps: int = 20
+    blocks: int = 20
 
     def __post_init__(self):
         if self.kind not in PREDICTOR_KINDS:
             raise ValueError(f"predictor.kind = {self.kind!r}: must be one of {PREDICTOR_KINDS}")
-        object.__setattr__(self, "substeps", _int("predictor.substeps", self.substeps, 1))
+        object.__setattr__(self, "blocks", _int("predictor.blocks", self.blocks, 1))
+
+    @property
+    def substeps(self) -> int:
+        """The ncskit-design/1 name of ``blocks`` (``DeprecationWarning``)."""
+        warn_renamed("predictor.substeps", "predictor.blocks")
+        return self.blocks
 
 
 @dataclass(frozen=True)

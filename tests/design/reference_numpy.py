@@ -16,7 +16,7 @@ class NumpyController:
         self.q = design.timing.rk4_substeps
         self.m = design.timing.m
         self.kind = design.predictor.kind
-        self.S = design.predictor.substeps
+        self.S = design.predictor.blocks
         gains = design.gains
         self.A_s, self.L, self.A_N, self.B_N, self.C_N = gains.A_s, gains.L, gains.A_N, gains.B_N, gains.C_N
         self.mu = design.basis.centers
@@ -24,7 +24,7 @@ class NumpyController:
         self.l = self.mu.shape[0]
         ad = design.adaptation
         self.learn, self.g_c, self.gamma, self.sigma = ad.learn, ad.g_c, ad.gamma, ad.sigma
-        self.projection, self.radius = ad.projection, ad.radius
+        self.projection, self.rho = ad.projection, ad.rho
         self.p = self.l if self.learn == "f_only" else 2 * self.l
         self.W0 = np.array(ad.prior) if ad.prior else np.zeros(self.p)
         ctl = design.controller
@@ -119,10 +119,10 @@ class NumpyController:
         else:
             Ws = W + h * self.gamma * (psi_f * y_t - self.sigma * (W - self.W0))
             if self.projection == "box":
-                W_n = np.clip(Ws, self.W0 - self.radius, self.W0 + self.radius)
+                W_n = np.clip(Ws, self.W0 - self.rho, self.W0 + self.rho)
             else:
                 dist = np.linalg.norm(Ws - self.W0)
-                W_n = self.W0 + (Ws - self.W0) * min(1.0, self.radius / dist) if dist > 0 else Ws
+                W_n = self.W0 + (Ws - self.W0) * min(1.0, self.rho / dist) if dist > 0 else Ws
         parts = [xi_n, zeta_n.T.ravel(), W_n]
         if m > 0:
             parts.append(np.concatenate([[u], ubuf[:-1]]))

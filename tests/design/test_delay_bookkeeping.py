@@ -20,7 +20,7 @@ def _run(design, steps):
 @pytest.mark.parametrize("T", [0.01, 0.05])
 def test_true_model_prediction_is_exact_per_sample(pendulum, T):
     m = int(round(T / pendulum.timing.h))
-    design = pendulum.with_(predictor={"kind": "true_model", "substeps": 2 * m}, timing={"T": T})
+    design = pendulum.with_(predictor={"kind": "true_model", "blocks": 2 * m}, timing={"T": T})
     x, x_p, xi_hat = _run(design, 3000)
     N = x.shape[0]
     # x_p at step k predicts x at step k + m, xi_hat at step k estimates x at step k - m
@@ -33,8 +33,8 @@ def test_true_model_prediction_is_exact_per_sample(pendulum, T):
     assert np.max(np.abs(x_p[: N - m - 1] - x[m + 1:])) > 1e-5
 
 
-def test_true_model_prediction_with_coarse_substeps_is_within_rk4_accuracy(pendulum):
-    design = pendulum.with_(predictor={"kind": "true_model", "substeps": 20})
+def test_true_model_prediction_with_coarse_blocks_is_within_rk4_accuracy(pendulum):
+    design = pendulum.with_(predictor={"kind": "true_model", "blocks": 20})
     m = design.timing.m
     x, x_p, _ = _run(design, 3000)
     N = x.shape[0]

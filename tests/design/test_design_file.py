@@ -1,4 +1,5 @@
 """Designs round-trip through TOML, hashes are stable, shipped examples match the code."""
+import warnings
 from pathlib import Path
 
 import casadi as ca
@@ -7,11 +8,13 @@ import pytest
 
 from ncskit.design import (
     BENCHMARK_DESIGNS,
+    DESIGN_FORMAT,
     Design,
     load_design,
     register_plant,
     save_design,
 )
+from ncskit.design.file_format import DesignFormatWarning
 from ncskit.simulation.networked import simulate, tracking_metrics
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -63,3 +66,60 @@ def test_user_defined_plant_in_a_few_lines():
     tr = simulate(d.with_(predictor={"kind": "true_model"}), t_final=3.0)
     assert np.all(np.isfinite(tr.x))
     assert tracking_metrics(tr, after=1.5)["max_tracking"] < 0.05
+
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def test_format_1_file_is_read_with_a_one_line_notice(tmp_path):
+    """A file of ncskit-design/1 ([model], predictor.substeps, adaptation.radius) still loads, as the same design."""
+    old = DATA / "pendulum_format1.toml"
+    assert 'format = "ncskit-design/1"' in old.read_text() and "[model]" in old.read_text()
+    with pytest.warns(DesignFormatWarning) as caught:
+        design = load_design(old)
+    assert len(caught) == 1
+    message = str(caught[0].message)
+    assert "\n" not in message and str(old) in message
+    for rename in ("[model] -> [companion]", "predictor.substeps -> predictor.blocks",
+                   "adaptation.radius -> adaptation.rho"):
+        assert rename in message
+    new = load_design(EXAMPLES / "pendulum.toml")
+    assert design == new and design.hash == new.hash
+    assert design.companion.poles == (-0.1, -0.1) and design.predictor.blocks == 5 and design.adaptation.rho == 0.005
+    # saving writes the current format, which reads back without a notice
+    path = save_design(design, tmp_path / "upgraded.toml")
+    assert f'format = "{DESIGN_FORMAT}"' in path.read_text() and "[companion]" in path.read_text()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert load_design(path) == new
+
+
+def test_format_2_file_must_use_the_new_names(tmp_path):
+    text = (EXAMPLES / "pendulum.toml").read_text()
+    assert f'format = "{DESIGN_FORMAT}"' in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("[companion]", "[model]"))
+    with pytest.raises(ValueError, match=r"unknown section\(s\) \['model'\]"):
+        load_design(bad)
+    bad.write_text(text.replace("blocks = 5", "substeps = 5"))
+    with pytest.raises(ValueError, match=r"\[predictor\] unknown key\(s\) \['substeps'\]"):
+        load_design(bad)
+    bad.write_text(text.replace(DESIGN_FORMAT, "ncskit-design/9"))
+    with pytest.raises(ValueError, match="format = 'ncskit-design/9'"):
+        load_design(bad)
+    both = (DATA / "pendulum_format1.toml").read_text() + '\n[companion]\npoles = [-0.1, -0.1]\n'
+    bad.write_text(both)
+    with pytest.raises(ValueError, match=r"both \[model\]"):
+        load_design(bad)
+
+
+def test_old_names_in_python_are_converted_with_a_deprecation_warning(pendulum):
+    with pytest.warns(DeprecationWarning, match="predictor.substeps is now predictor.blocks"):
+        d = pendulum.with_(predictor={"substeps": 10})
+    assert d.predictor.blocks == 10
+    with pytest.warns(DeprecationWarning, match="adaptation.radius is now adaptation.rho"):
+        assert pendulum.adaptation.radius == pendulum.adaptation.rho
+    with pytest.warns(DeprecationWarning, match="Design.model is now Design.companion"):
+        assert pendulum.model is pendulum.companion
+    with pytest.warns(DeprecationWarning):
+        assert pendulum.to_dict()["model"] == pendulum.to_dict()["companion"]

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from ncskit.design import Design, load_design, pendulum_design
+from ncskit.design import DESIGN_FORMAT, Design, load_design, pendulum_design
 
 
 def changed(section, **values):
@@ -18,7 +18,7 @@ CASES = [
     ("controller", {"lam": [-10.0]}, ["controller.lam", "not Hurwitz", "-10"]),
     ("observer", {"filter_roots": [20.0]}, ["observer.filter_roots", "not Hurwitz"]),
     ("observer", {"alpha0": -40.0}, ["observer.alpha0", "-40", "> 0"]),
-    ("model", {"poles": [2.0, -2.0]}, ["model.poles", "not Hurwitz"]),
+    ("companion", {"poles": [2.0, -2.0]}, ["companion.poles", "not Hurwitz"]),
     ("timing", {"T": 0.0505}, ["timing.T", "0.0505", "not an integer multiple of h"]),
     ("timing", {"h": 0.0}, ["timing.h", "> 0"]),
     ("timing", {"h": -0.001}, ["timing.h", "-0.001", "> 0"]),
@@ -31,7 +31,7 @@ CASES = [
     ("basis", {"widths": [0.3]}, ["basis.widths", "need 2"]),
     ("plant", {"omega_lo": [0.6, -1.5], "omega_hi": [0.6, 1.5]}, ["plant.omega", "empty region"]),
     ("basis", {"lo": [0.6, -1.5], "hi": [-0.6, 1.5]}, ["basis box", "empty region"]),
-    ("predictor", {"substeps": 30}, ["predictor.substeps", "30", "divide"]),
+    ("predictor", {"blocks": 30}, ["predictor.blocks", "30", "divide"]),
     ("predictor", {"kind": "magic"}, ["predictor.kind", "magic"]),
     ("adaptation", {"learn": "everything"}, ["adaptation.learn", "everything"]),
     ("adaptation", {"prior": [1.0, 2.0]}, ["adaptation.prior", "2 entries"]),
@@ -53,7 +53,7 @@ def test_invalid_value_is_named(section, values, words):
 
 NAN_FIELDS = [
     ("timing", "h"), ("timing", "T"), ("plant", "u_max"), ("plant", "b_d"), ("observer", "alpha0"),
-    ("adaptation", "gamma"), ("adaptation", "sigma"), ("adaptation", "g_c"), ("adaptation", "radius"),
+    ("adaptation", "gamma"), ("adaptation", "sigma"), ("adaptation", "g_c"), ("adaptation", "rho"),
     ("controller", "k"), ("controller", "g_lo"), ("reference", "amplitude"), ("reference", "omega"),
     ("scenario", "t_final"),
 ]
@@ -68,7 +68,7 @@ def test_nan_and_inf_scalars_are_rejected(section, key, bad):
     assert "finite" in str(info.value)
 
 
-VECTOR_FIELDS = [("model", "poles"), ("observer", "filter_roots"), ("controller", "lam"), ("basis", "widths"),
+VECTOR_FIELDS = [("companion", "poles"), ("observer", "filter_roots"), ("controller", "lam"), ("basis", "widths"),
                  ("basis", "lo"), ("plant", "omega_hi"), ("scenario", "x0")]
 
 
@@ -94,7 +94,7 @@ def test_bad_files_are_reported(tmp_path):
     with pytest.raises(ValueError, match="not valid TOML"):
         load_design(broken)
     other = tmp_path / "other.toml"
-    other.write_text(pendulum_design().to_toml().replace("ncskit-design/1", "ncskit-design/99"))
+    other.write_text(pendulum_design().to_toml().replace(DESIGN_FORMAT, "ncskit-design/99"))
     with pytest.raises(ValueError, match="format"):
         load_design(other)
 

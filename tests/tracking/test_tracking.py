@@ -63,9 +63,9 @@ def test_fast_design_is_not_covered_by_the_proof():
 
 
 @pytest.mark.parametrize("factory,old", [
-    (van_der_pol_design, {"model": {"poles": [-2.0, -2.0]},
+    (van_der_pol_design, {"companion": {"poles": [-2.0, -2.0]},
                           "adaptation": {"g_c": 1.15, "gamma": 1e4, "sigma": 1e-4, "prior": []}}),
-    (third_order_design, {"model": {"poles": [-0.5, -0.5, -0.5]}, "predictor": {"kind": "rollout"},
+    (third_order_design, {"companion": {"poles": [-0.5, -0.5, -0.5]}, "predictor": {"kind": "rollout"},
                           "adaptation": {"g_c": 2.2, "gamma": 5e3, "sigma": 1e-4}}),
 ])
 def test_retuned_designs_beat_the_old_tuning(factory, old):
@@ -106,7 +106,7 @@ def test_delay_margin_bisection_finds_the_last_bounded_grid_point(monkeypatch, t
     monkeypatch.setattr(bench, "bounded", fake_bounded)
     d = pendulum_design()
     margin, found = bench.delay_margin(d, runs=1, t_final=1.0, resolution=0.01, t_max=1.0)
-    # grid: multiples of 10 ms (2m a multiple of the 5-sample sub-step)
+    # grid: multiples of 10 ms (2m a multiple of the 5-sample rollout block)
     expected = min(math.floor(threshold / 0.01 + 1e-9) * 0.01, 1.0)
     assert margin == pytest.approx(expected)
     assert found == (threshold < 1.0)

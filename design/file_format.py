@@ -1,0 +1,175 @@
+"""Versions of the design-file format and the conversion of older files.
+
+``ncskit-design/2`` (written by ``save_design``) renamed three names of ``ncskit-design/1``:
+
+=========================  ===========================  ==============================================
+ncskit-design/1            ncskit-design/2              why
+=========================  ===========================  ==============================================
+``[model] poles``          ``[companion] poles``        the poles of the companion matrix A_s (eq. 3),
+                                                        not a model of the plant
+``predictor.substeps``     ``predictor.blocks``         the rollout's input blocks, not RK4 sub-steps
+                                                        (those are ``timing.rk4_substeps``)
+``adaptation.radius``      ``adaptation.rho``           the projection radius rho, not a certified
+                                                        radius nor ``scenario.initial_radius``
+=========================  ===========================  ==============================================
+
+A ``/1`` file is read with the new names and a one-line ``DesignFormatWarning``; nothing else changed.
+"""
+from __future__ import annotations
+
+import warnings
+
+__all__ = ["DESIGN_FORMAT", "READABLE_FORMATS", "DesignFormatWarning", "upgrade_design_dict", "rename_section",
+           "warn_renamed", "renamed_hint"]
+
+DESIGN_FORMAT = "ncskit-design/2"
+"""The format ``save_design`` writes."""
+
+_FORMAT_1 = "ncskit-design/1"
+READABLE_FORMATS = (_FORMAT_1, DESIGN_FORMAT)
+"""Every format ``load_design`` reads."""
+
+_SECTION_RENAMES = {"model": "companion"}
+_KEY_RENAMES = {"predictor": {"substeps": "blocks"}, "adaptation": {"radius": "rho"}}
+
+
+class DesignFormatWarning(UserWarning):
+    """A design in an older format was read and converted to the current one."""
+
+
+def rename_section(section: str, table) -> tuple[str, object, list[str]]:
+    """One section with its ``ncskit-design/1`` names replaced by the current ones.
+
+    Parameters
+    ----------
+    section : str
+        Section name (old or new).
+    table : dict or object
+        The section's table; anything else is returned unchanged (``Design.from_dict`` rejects it).
+
+    Returns
+    -------
+    (str, dict, list of str)
+        The current section name, the table with current keys, and one ``"old -> new"`` entry per
+        rename made.
+
+    Examples
+    --------
+    >>> rename_section("predictor", {"kind": "rollout", "substeps": 5})
+    ('predictor', {'kind': 'rollout', 'blocks': 5}, ['predictor.substeps -> predictor.blocks'])
+    """
+    done = []
+    if section in _SECTION_RENAMES:
+        new = _SECTION_RENAMES[section]
+        done.append(f"[{section}] -> [{new}]")
+        section = new
+    keys = _KEY_RENAMES.get(section, {})
+    if isinstance(table, dict) and set(table) & set(keys):
+        out = {}
+        for key, value in table.items():
+            new_key = keys.get(key, key)
+            if new_key != key:
+                if new_key in table:
+                    raise ValueError(f"[{section}] gives both {key} (the ncskit-design/1 name) and {new_key}")
+                done.append(f"{section}.{key} -> {section}.{new_key}")
+            out[new_key] = value
+        table = out
+    return section, table, done
+
+
+def upgrade_design_dict(data: dict, source: str = "design") -> dict:
+    """A design dict with its ``format`` checked and removed, converted to the current names.
+
+    Parameters
+    ----------
+    data : dict
+        TOML-shaped design ``{"format": ..., "plant": {...}, ...}``. Without ``format`` it is taken as
+        current, and ``ncskit-design/1`` names in it are converted with a ``DeprecationWarning``.
+    source : str
+        What to call the design in messages (a file name).
+
+    Returns
+    -------
+    dict
+        The sections, with current names.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     upgraded = upgrade_design_dict({"format": "ncskit-design/1", "model": {"poles": [-1.0]}})
+    >>> upgraded, caught[0].category.__name__
+    ({'companion': {'poles': [-1.0]}}, 'DesignFormatWarning')
+    """
+    data = dict(data)
+    fmt = data.pop("format", None)
+    if fmt is not None and fmt not in READABLE_FORMATS:
+        raise ValueError(f"{source}: format = {fmt!r}, this ncskit reads {' and '.join(map(repr, READABLE_FORMATS))}")
+    if fmt == DESIGN_FORMAT:
+        return data
+    out, done = {}, []
+    for section, table in data.items():
+        new, table, renamed = rename_section(section, table)
+        if new in out or (new != section and new in data):
+            raise ValueError(f"{source}: gives both [{section}] (the ncskit-design/1 name) and [{new}]")
+        out[new] = table
+        done += renamed
+    if fmt == _FORMAT_1:
+        warnings.warn(f"{source}: read {_FORMAT_1} as {DESIGN_FORMAT} ({', '.join(done) or 'no renamed names'}); "
+                      f"save_design writes the new format", DesignFormatWarning, stacklevel=2)
+    elif done:
+        warnings.warn(f"{source}: {', '.join(done)} (names of {_FORMAT_1})", DeprecationWarning, stacklevel=2)
+    return out
+
+
+def renamed_hint(names, section: str | None = None) -> str:
+    """The part of an "unknown name" message that says which of ``names`` were renamed, and to what.
+
+    Parameters
+    ----------
+    names : iterable of str
+        Unknown section names (``section`` None) or unknown keys of ``section``.
+    section : str, optional
+        The section the keys belong to.
+
+    Returns
+    -------
+    str
+        ``" (ncskit-design/2 renamed ...)"``, or ``""`` when none of them was renamed.
+
+    Examples
+    --------
+    >>> renamed_hint(["model"])
+    ' (ncskit-design/2 renamed [model] to [companion])'
+    """
+    if section is None:
+        done = [f"[{name}] to [{_SECTION_RENAMES[name]}]" for name in names if name in _SECTION_RENAMES]
+    else:
+        keys = _KEY_RENAMES.get(section, {})
+        done = [f"{section}.{name} to {section}.{keys[name]}" for name in names if name in keys]
+    return f" ({DESIGN_FORMAT} renamed {', '.join(done)})" if done else ""
+
+
+def warn_renamed(old: str, new: str) -> None:
+    """``DeprecationWarning`` for a caller that still uses a ``ncskit-design/1`` name.
+
+    Parameters
+    ----------
+    old, new : str
+        The old and the current name (e.g. ``"adaptation.radius"``, ``"adaptation.rho"``).
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     warn_renamed("predictor.substeps", "predictor.blocks")
+    >>> str(caught[0].message)
+    'predictor.substeps is now predictor.blocks'
+    """
+    warnings.warn(f"{old} is now {new}", DeprecationWarning, stacklevel=3)
