@@ -4,7 +4,7 @@ For each plant (``ncskit.design.BENCHMARK_DESIGNS``) and each delay T it prints 
 steady-state max and RMS of e = y - y_d(t - T), the ratio of max|e| to the true-model (oracle) predictor, the
 max observer error ||x(t-T) - xi_hat(t)|| and max |u|. Steady state is t >= t_final / 2 of the design's own
 scenario (the run the demo shows). The methods are the simulation layer's baselines
-(``ncskit.simulation.baselines.BASELINES``) plus ``NN (shipped design)``: the design exactly as shipped, which is
+(``ncskit.simulation.baselines.baselines()``) plus ``NN (shipped design)``: the design exactly as shipped, which is
 the NN method the machine-readable lines refer to.
 
 Empirical delay margin of a method: the largest T at which it stays bounded over a seeded Monte Carlo
@@ -36,22 +36,21 @@ import time
 
 import numpy as np
 
-from ncskit.design import BENCHMARK_DESIGNS
-from ncskit.simulation.baselines import BASELINES, baseline_design
+from ncskit.design import BENCHMARK_DESIGNS, predictor_kind
+from ncskit.simulation.baselines import IDEAL, baseline_design, baseline_labels
 from ncskit.simulation.monte_carlo import monte_carlo
 from ncskit.simulation.networked import simulate, tracking_metrics
 from ncskit.verification.delay_margin import bisect_largest
 
 SHIPPED = "NN (shipped design)"
-TRUE = "true model"
-IDEAL = "delay-free ideal"
+TRUE = predictor_kind("true_model").label
 
 DELAYS = {"pendulum": (0.02, 0.05, 0.1, 0.2), "van_der_pol": (0.02, 0.05, 0.1), "third_order": (0.02, 0.05, 0.1)}
 QUICK_DELAYS = {"pendulum": (0.05,)}
 
 
 def method_labels() -> list[str]:
-    return [SHIPPED] + [label for label, _ in BASELINES]
+    return [SHIPPED] + baseline_labels()
 
 
 def method_design(design, label: str):

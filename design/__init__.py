@@ -19,8 +19,16 @@ from .model import NNModel, TrueModel, regressor, rk4
 from .observer import ObserverGains, design_observer
 from .plant import Box, Plant
 from .plant_registry import build_plant, register_plant, registered_plants
+from .predictors import (
+    PredictorKind,
+    PredictorStep,
+    predictor_kind,
+    predictor_kinds,
+    register_predictor,
+    registered_predictors,
+    unregister_predictor,
+)
 from .settings import (
-    PREDICTOR_KINDS,
     AdaptationSettings,
     BasisSettings,
     CompanionSettings,

@@ -12,7 +12,9 @@ r_k = (y_d, y_d', ..., y_d^(n)) at t_k::
     W      <- Proj(W + h gamma [psi_f y~ - sigma (W - W0)])           psi_f = C_N zeta
     ubuf   <- [u, ubuf[:-1]]
 
-Predictors (``predictor.kind``):
+Predictors (``predictor.kind``) are the registered kinds of ``design.predictors``: each computes x_p
+and may keep controller-state fields of its own (the classic Smith predictor's ``zbuf``). The
+shipped ones:
 
 - ``rollout``: Z(0) = xi_hat, integrate the NN model over 2T with the stored inputs in
   ``blocks`` blocks (each ``rk4_substeps`` RK4 steps over its r = 2m/blocks samples, with the mean input of
@@ -20,7 +22,7 @@ Predictors (``predictor.kind``):
 - ``rollout_innovation``: the same with L y~ added to the model over the whole horizon.
 - ``smith``: x_p = z_k + xi_hat - z_{k-2m}, z the delay-free NN model driven by u.
 - ``none``: x_p = xi_hat (no delay compensation).
-- ``true_model``: oracle baseline; observer, rollout and control law use the plant's own f, g
+- ``true_model``: oracle baseline (an oracle kind); observer, rollout and control law use the plant's own f, g
   and no weights are learned.
 
 The innovation enters after the model propagation (h L y~, not inside RK4), so that with a
@@ -32,7 +34,8 @@ import casadi as ca
 import numpy as np
 
 from .layout import Layout, aux_layout, controller_state_layout, diag_layout, loop_state_layout
-from .model import NNModel, TrueModel, regressor, rk4
+from .model import regressor, rk4
+from .predictors import PredictorStep, predictor_kind
 
 __all__ = [
     "controller_layout",
@@ -50,16 +53,16 @@ _CACHE: dict[tuple, ca.Function] = {}
 
 
 def _cached(kind: str, design, build, *extra):
-    key = (kind, design.hash, *extra)
+    # the predictor's registry entry is part of the key: the design hash covers its name, not its code
+    key = (kind, design.hash, predictor_kind(design.predictor.kind), *extra)
     if key not in _CACHE:
         _CACHE[key] = build()
     return _CACHE[key]
 
 
 def controller_layout(design) -> Layout:
-    m = design.timing.m
-    extra = (("zbuf", (2 * m + 1) * design.n),) if design.predictor.kind == "smith" else ()
-    return controller_state_layout(design.n, design.regressor_size, m, extra)
+    own = predictor_kind(design.predictor.kind).state_fields(design)
+    return controller_state_layout(design.n, design.regressor_size, design.timing.m, own)
 
 
 def loop_layout(design) -> Layout:
@@ -94,28 +97,11 @@ def _control_law(design, model, x_p, r):
     return u, u_raw, g_clip, f_hat, s
 
 
-def _rollout(design, model, z0, u_chrono, extra=None):
-    """Integrate ``model`` over the 2m stored samples in ``predictor.blocks`` blocks."""
-    m2 = len(u_chrono)
-    if m2 == 0:
-        return z0
-    steps = design.predictor.blocks
-    r = m2 // steps
-    h = design.timing.h
-    z = z0
-    for j in range(steps):
-        u_bar = sum(u_chrono[j * r:(j + 1) * r]) / r
-        held = model.held(u_bar)
-        f = held if extra is None else (lambda x, held=held: held(x) + extra)
-        z = rk4(f, z, r * h, design.timing.rk4_substeps)
-    return z
-
-
 def _build_controller_step(design) -> ca.Function:
     n, p, m = design.n, design.regressor_size, design.timing.m
     h = design.timing.h
     q = design.timing.rk4_substeps
-    kind = design.predictor.kind
+    kind = predictor_kind(design.predictor.kind)
     lay = controller_layout(design)
     g = design.gains
     ad = design.adaptation
@@ -129,20 +115,14 @@ def _build_controller_step(design) -> ca.Function:
     W = lay.get(state, "W")
     ubuf = lay.get(state, "ubuf")
 
-    model = TrueModel(design) if kind == "true_model" else NNModel(design, W)
+    model = kind.model(design, W)
     L = ca.DM(g.L)
     y_tilde = ca.if_else(valid > 0.5, y_m - xi[0], 0)
 
     u_chrono = [ubuf[i] for i in reversed(range(2 * m))]  # u_{k-2m}, ..., u_{k-1}
-    if kind in ("rollout", "true_model"):
-        x_p = _rollout(design, model, xi, u_chrono)
-    elif kind == "rollout_innovation":
-        x_p = _rollout(design, model, xi, u_chrono, extra=L * y_tilde)
-    elif kind == "smith":
-        zbuf = ca.reshape(lay.get(state, "zbuf"), n, 2 * m + 1)
-        x_p = zbuf[:, 0] + xi - zbuf[:, 2 * m]
-    else:  # none
-        x_p = xi
+    own = {name: lay.get(state, name) for name, _ in kind.state_fields(design)}
+    pstep = PredictorStep(design, model, xi, u_chrono, y_tilde, own)
+    x_p = kind.predict(pstep)
 
     u, u_raw, g_clip, f_hat, s = _control_law(design, model, x_p, r)
     v = ubuf[2 * m - 1] if m > 0 else u
@@ -164,7 +144,7 @@ def _build_controller_step(design) -> ca.Function:
     else:
         learn_drive = (step * y_tilde) * regressor(design, xi, v)
         zeta_next = ca.SX(0, 1)
-    if kind == "true_model":
+    if kind.oracle:
         W_next = W
     else:
         W0 = ca.DM(design.prior)
@@ -174,11 +154,8 @@ def _build_controller_step(design) -> ca.Function:
         else:
             W_next = W0 + dW * (ad.rho / ca.fmax(ca.norm_2(dW), ad.rho))
 
-    extra = {}
-    if kind == "smith":
-        z_next = rk4(model.held(u), zbuf[:, 0], h, q)
-        extra["zbuf"] = ca.horzcat(z_next, zbuf[:, : 2 * m])
-    state_next = lay.pack_sx(xi_hat=xi_next, zeta=zeta_next, W=W_next, ubuf=_shift_in(u, ubuf), **extra)
+    state_next = lay.pack_sx(xi_hat=xi_next, zeta=zeta_next, W=W_next, ubuf=_shift_in(u, ubuf),
+                             **kind.update(pstep, u))
     aux = aux_layout(n).pack_sx(x_p=x_p, y_tilde=y_tilde, u_raw=u_raw, g_hat=g_clip, f_hat=f_hat, s=s)
     u, state_next, aux = ca.cse([u, state_next, aux])
     return ca.Function(
@@ -298,10 +275,8 @@ def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
     n, p, m = design.n, design.regressor_size, design.timing.m
     xhat0 = design.xhat0 if xhat0 is None else np.asarray(xhat0, dtype=float)
     W0 = design.prior if W0 is None else np.asarray(W0, dtype=float)
-    values = dict(xi_hat=xhat0, zeta=np.zeros((n - 1) * p), W=W0, ubuf=np.zeros(2 * m))
-    if "zbuf" in lay.names:
-        values["zbuf"] = np.tile(xhat0, 2 * m + 1)
-    return lay.pack(**values)
+    own = predictor_kind(design.predictor.kind).initial(design, xhat0)
+    return lay.pack(xi_hat=xhat0, zeta=np.zeros((n - 1) * p), W=W0, ubuf=np.zeros(2 * m), **own)
 
 
 def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:

@@ -12,6 +12,7 @@ import numpy as np
 
 from .file_format import renamed_hint, warn_renamed
 from .polynomials import poly_from_roots, require_finite, require_hurwitz
+from .predictors import predictor_kind
 
 __all__ = [
     "PlantSettings",
@@ -24,13 +25,10 @@ __all__ = [
     "ControllerSettings",
     "ReferenceSettings",
     "ScenarioSettings",
-    "PREDICTOR_KINDS",
     "LEARN_MODES",
     "PROJECTIONS",
 ]
 
-PREDICTOR_KINDS = ("rollout", "rollout_innovation", "smith", "none", "true_model")
-"""``true_model`` is the oracle baseline: observer, predictor and control law use the plant's own f, g."""
 LEARN_MODES = ("f_and_g", "f_only")
 PROJECTIONS = ("box", "ball")
 
@@ -272,15 +270,15 @@ class AdaptationSettings(_Settings):
 
 @dataclass(frozen=True)
 class PredictorSettings(_Settings):
-    """Which predictor, and in how many input blocks the 2T rollout integrates (must divide 2m)."""
+    """Which predictor (a registered kind, ``design.predictors``), and in how many input blocks the 2T rollout
+    integrates (must divide 2m)."""
 
     section = "predictor"
     kind: str = "rollout"
     blocks: int = 20
 
     def __post_init__(self):
-        if self.kind not in PREDICTOR_KINDS:
-            raise ValueError(f"predictor.kind = {self.kind!r}: must be one of {PREDICTOR_KINDS}")
+        predictor_kind(self.kind)  # ValueError naming the registered kinds
         object.__setattr__(self, "blocks", _int("predictor.blocks", self.blocks, 1))
 
     @property

@@ -7,7 +7,8 @@ One concept per module:
 - ``compiled``: the same loop as gcc-compiled C (CasADi-generated loop step driven by a C loop,
   cached by design hash);
 - ``scenario``: seeded scenarios and disturbance profiles (sine, step, band-limited random);
-- ``baselines``: the six baselines of one design on one scenario;
+- ``baselines``: every baseline of one design on one scenario (the delay-free ideal and the
+  registered baseline predictor kinds);
 - ``crosscheck``: CVODES (``casadi.integrator``) against the RK4-stepped plant;
 - ``monte_carlo``: runs over initial states and disturbances via CasADi ``map`` with threads;
 - ``validation``: a Certificate's radii and Lyapunov decay checked on trajectories;

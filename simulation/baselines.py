@@ -1,18 +1,13 @@
-"""All six baselines of one design on one scenario, in one run.
+"""Every baseline of one design on one scenario, in one run.
 
-Each baseline is the design with one setting changed (``BASELINES``); everything else (plant,
+Each baseline is the design with one setting changed (``baselines()``); everything else (plant,
 gains, adaptation, reference, initial states, disturbance samples) is identical:
 
-======================  =====================================================================
-label                   change to the design
-======================  =====================================================================
-``delay-free ideal``    ``timing.T = 0`` (m = 0), same controller and predictor kind
-``true model``          ``predictor.kind = "true_model"`` (oracle f, g; no learning)
-``no compensation``     ``predictor.kind = "none"`` (x_p = xi_hat)
-``classic Smith``       ``predictor.kind = "smith"``
-``NN rollout``          ``predictor.kind = "rollout"``
-``NN rollout + innov``  ``predictor.kind = "rollout_innovation"`` (innovation L y~ held)
-======================  =====================================================================
+- ``delay-free ideal``: ``timing.T = 0`` (m = 0), same controller and predictor kind;
+- one baseline per registered predictor kind marked ``baseline`` (``ncskit.design.predictors``), labelled
+  with the kind's label: ``predictor.kind`` set to that kind. The shipped ones are ``NN rollout``,
+  ``NN rollout + innovation`` (innovation L y~ held), ``classic Smith``, ``no compensation``
+  (x_p = xi_hat) and ``true model`` (oracle f, g; no learning).
 """
 from __future__ import annotations
 
@@ -20,27 +15,76 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ncskit.design.predictors import predictor_kinds
+
 from .networked import simulate_scenario, tracking_metrics
 from .scenario import Scenario, scenario_from_design
 
-__all__ = ["BASELINES", "baseline_design", "BaselineRun", "run_baselines", "baseline_table"]
+__all__ = ["IDEAL", "baselines", "baseline_labels", "baseline_design", "BaselineRun", "run_baselines",
+           "baseline_table"]
 
-BASELINES = (
-    ("delay-free ideal", {"timing": {"T": 0.0}}),
-    ("true model", {"predictor": {"kind": "true_model"}}),
-    ("no compensation", {"predictor": {"kind": "none"}}),
-    ("classic Smith", {"predictor": {"kind": "smith"}}),
-    ("NN rollout", {"predictor": {"kind": "rollout"}}),
-    ("NN rollout + innovation", {"predictor": {"kind": "rollout_innovation"}}),
-)
+IDEAL = "delay-free ideal"
+"""The label of the baseline without delay (T = 0)."""
+
+
+def baselines() -> tuple[tuple[str, dict], ...]:
+    """Every baseline as (label, change to the design): the delay-free ideal, then the registered baseline kinds.
+
+    Returns
+    -------
+    tuple of (str, dict)
+        The label and the ``Design.with_`` arguments of each baseline, in table order.
+
+    Examples
+    --------
+    >>> baselines()[0]
+    ('delay-free ideal', {'timing': {'T': 0.0}})
+    >>> baselines()[1]
+    ('NN rollout', {'predictor': {'kind': 'rollout'}})
+    """
+    kinds = tuple((k.label, {"predictor": {"kind": k.name}}) for k in predictor_kinds() if k.baseline)
+    return ((IDEAL, {"timing": {"T": 0.0}}),) + kinds
+
+
+def baseline_labels() -> list[str]:
+    """The labels of ``baselines()``, in table order.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> baseline_labels()[-1]
+    'true model'
+    """
+    return [label for label, _ in baselines()]
 
 
 def baseline_design(design, label: str):
-    """The design of the baseline called ``label`` (see ``BASELINES``)."""
-    for name, change in BASELINES:
+    """The design of the baseline called ``label``.
+
+    Parameters
+    ----------
+    design : Design
+        The design the baselines vary.
+    label : str
+        One of ``baseline_labels()``.
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> baseline_design(pendulum_design(), "classic Smith").predictor.kind
+    'smith'
+    """
+    for name, change in baselines():
         if name == label:
             return design.with_(**change)
-    raise ValueError(f"baseline {label!r}: must be one of {[b for b, _ in BASELINES]}")
+    raise ValueError(f"baseline {label!r}: must be one of {baseline_labels()}")
 
 
 @dataclass(frozen=True)
@@ -69,14 +113,14 @@ def run_baselines(design, scenario: Scenario | None = None, after: float | None 
     after : float, optional
         Start of the steady-state window of the metrics (default half the horizon).
     labels : sequence of str, optional
-        Subset of the ``BASELINES`` labels.
+        Subset of ``baseline_labels()``.
     backend : {"vm", "compiled"}
     progress : bool
         Show a tqdm bar (on stderr).
     """
     scenario = scenario_from_design(design) if scenario is None else scenario
     after = scenario.t_final / 2 if after is None else float(after)
-    labels = [b for b, _ in BASELINES] if labels is None else list(labels)
+    labels = baseline_labels() if labels is None else list(labels)
     items = labels
     if progress:
         import sys

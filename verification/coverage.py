@@ -3,26 +3,21 @@ from __future__ import annotations
 
 from dataclasses import MISSING, fields
 
+from ncskit.design.predictors import predictor_kind, predictor_kinds
+
 from .checks import Check
 
 __all__ = ["covered_by_proof", "COVERED", "KNOWN_FIELDS"]
 
 COVERED = {
-    "predictor.kind": ("rollout",),
     "adaptation.learn": ("f_only", "f_and_g"),
     "adaptation.projection": ("box", "ball"),
 }
-"""Values the proofs cover; everything else is empirical only."""
-
-NOT_COVERED_REASON = {
-    "rollout_innovation": "the held innovation L y~ over the horizon is not in Lemma 2 (empirical only)",
-    "smith": "the classic additive Smith predictor is not analysed (empirical only)",
-    "none": "no delay compensation: Theorem 2 needs the rollout prediction",
-    "true_model": "the oracle baseline uses the unknown f, g: it is a comparison, not a controller the theorems cover",
-}
+"""Values of these settings the proofs cover; everything else is empirical only. Which predictor kinds they cover
+is said by each kind's registry entry (``ncskit.design.predictors``)."""
 
 # The settings fields whose meaning the proofs account for. A field added later (e.g. a new controller variant)
-# is covered only while it keeps its default value, which by the team contract keeps the current behaviour.
+# is covered only while it keeps its default value, which by the rule for new settings keeps the analysed behaviour.
 KNOWN_FIELDS = {
     "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params"},
     "timing": {"h", "T", "rk4_substeps"},
@@ -40,11 +35,13 @@ KNOWN_FIELDS = {
 def covered_by_proof(design) -> Check:
     """Fail, with the reason, when the design uses a variant outside Theorems 1-2."""
     reasons = []
-    values = {"predictor.kind": design.predictor.kind, "adaptation.learn": design.adaptation.learn,
-              "adaptation.projection": design.adaptation.projection}
+    kind = predictor_kind(design.predictor.kind)
+    if not kind.covered:
+        reasons.append(f"predictor.kind = {kind.name!r}: {kind.reason}")
+    values = {"adaptation.learn": design.adaptation.learn, "adaptation.projection": design.adaptation.projection}
     for key, allowed in COVERED.items():
         if values[key] not in allowed:
-            reasons.append(f"{key} = {values[key]!r}: " + NOT_COVERED_REASON.get(values[key], "not analysed"))
+            reasons.append(f"{key} = {values[key]!r}: not analysed")
     for attr, known in KNOWN_FIELDS.items():
         part = getattr(design, attr)
         for f in fields(part):
@@ -60,6 +57,7 @@ def covered_by_proof(design) -> Check:
                 reasons.append(f"{part.section}.{f.name} = {getattr(part, f.name)!r}: a variant the theorems do "
                                f"not cover (only its default {default!r} keeps the analysed behaviour)")
     ok = not reasons
+    kinds = "/".join(repr(k.name) for k in predictor_kinds() if k.covered)
     return Check("covered_by_proof", ok, 0.0 if ok else float(len(reasons)), 0.0,
-                 "predictor 'rollout', learn f_only/f_and_g, box/ball projection: covered by Theorems 1-2"
+                 f"predictor {kinds}, learn f_only/f_and_g, box/ball projection: covered by Theorems 1-2"
                  if ok else "; ".join(reasons), "(T0)", "<=", {"reasons": reasons})

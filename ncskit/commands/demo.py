@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import sys
 
-DEMO_METHODS = (
-    ("NN rollout", "rollout"),
-    ("classic Smith", "smith"),
-    ("no compensation", "none"),
-    ("true model (oracle baseline)", "true_model"),
-)
+
+def demo_methods() -> list[tuple[str, str]]:
+    """(label, predictor kind) of every method the demo runs: the registered baseline kinds, oracles marked."""
+    from ncskit.design import predictor_kinds
+
+    return [(k.label + (" (oracle baseline)" if k.oracle else ""), k.name) for k in predictor_kinds() if k.baseline]
 
 
 def run(args) -> int:
@@ -24,7 +24,7 @@ def run(args) -> int:
     print(f"ncskit demo: plant {design.plant.name}, T = {design.timing.T * 1e3:g} ms each way, "
           f"h = {design.timing.h * 1e3:g} ms, {design.scenario.t_final:g} s, design {design.hash[:12]}")
     runs = {}
-    for label, kind in tqdm(DEMO_METHODS, desc="simulating", unit="method", file=sys.stderr):
+    for label, kind in tqdm(demo_methods(), desc="simulating", unit="method", file=sys.stderr):
         runs[label] = simulate(design.with_(predictor={"kind": kind}))
     after = min(10.0, design.scenario.t_final / 2)
     header = f"{'method':32s} {'max|e|':>10s} {'RMS e':>10s} {'max obs err':>12s} {'max|u|':>8s} {'wall [s]':>9s}"

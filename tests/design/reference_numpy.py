@@ -1,12 +1,16 @@
 """An independent plain-numpy implementation of the controller step (tests only).
 
-Written from the equations in design/closed_loop.py's docstring and DESIGN.md, without importing
-any ncskit code that computes them: only the numbers of the design (gains, centres, settings) are
-read from the Design object. The state vector uses the documented layout.
+Written from the equations in design/closed_loop.py's docstring and docs/theory.md, without importing
+any ncskit code that computes them: only the numbers of the design (gains, centres, settings), the
+documented state layout and the registry's declarations (which kinds exist, which is an oracle) are
+read. Every registered predictor kind has its own numpy prediction here (``PREDICTIONS``), written
+again from its description.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from ncskit.design import controller_layout, predictor_kind
 
 
 class NumpyController:
@@ -16,6 +20,8 @@ class NumpyController:
         self.q = design.timing.rk4_substeps
         self.m = design.timing.m
         self.kind = design.predictor.kind
+        self.oracle = predictor_kind(self.kind).oracle
+        self.layout = controller_layout(design)
         self.S = design.predictor.blocks
         gains = design.gains
         self.A_s, self.L, self.A_N, self.B_N, self.C_N = gains.A_s, gains.L, gains.A_N, gains.B_N, gains.C_N
@@ -44,7 +50,7 @@ class NumpyController:
         return ph if self.learn == "f_only" else np.concatenate([ph, v * ph])
 
     def f0_g(self, x, W):
-        if self.kind == "true_model":
+        if self.oracle:
             f0 = self.f_true(x) - self.A_s[-1] @ x
             return f0, self.g_true(x)
         ph = self.phi(x)
@@ -68,34 +74,30 @@ class NumpyController:
             x = x + hh / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         return x
 
-    # one step ----------------------------------------------------------------------------------
-    def split(self, s):
-        n, p, m = self.n, self.p, self.m
-        i = 0
-        xi = s[i:i + n]; i += n
-        zeta = s[i:i + (n - 1) * p].reshape(p, n - 1).T; i += (n - 1) * p  # column j = entry j
-        W = s[i:i + p]; i += p
-        ubuf = s[i:i + 2 * m]; i += 2 * m
-        zbuf = s[i:].reshape(2 * m + 1, n) if self.kind == "smith" else None
-        return xi, zeta, W, ubuf, zbuf
+    # predictors --------------------------------------------------------------------------------
+    def rollout(self, xi, chrono, W, extra=0.0):
+        if self.m == 0:
+            return xi.copy()
+        r_ = 2 * self.m // self.S
+        Z = xi.copy()
+        for j in range(self.S):
+            ubar = np.sum(chrono[j * r_:(j + 1) * r_]) / r_
+            Z = self.rk4(Z, ubar, W, r_ * self.h, self.q, extra)
+        return Z
 
+    def smith_buffer(self, own):
+        """[z_k, z_{k-1}, ..., z_{k-2m}] as rows."""
+        return own["zbuf"].reshape(2 * self.m + 1, self.n)
+
+    # one step ----------------------------------------------------------------------------------
     def step(self, y_m, r, valid, s):
         n, m, h = self.n, self.m, self.h
-        xi, zeta, W, ubuf, zbuf = self.split(np.asarray(s, dtype=float))
+        fields = self.layout.unpack(np.asarray(s, dtype=float))
+        xi, W, ubuf = fields["xi_hat"], fields["W"], fields["ubuf"]
+        zeta = fields["zeta"].reshape(self.p, n - 1).T  # column j = entry j
         y_t = (y_m - xi[0]) if valid > 0.5 else 0.0
         chrono = ubuf[::-1]
-        if self.kind in ("rollout", "true_model", "rollout_innovation") and m > 0:
-            extra = self.L * y_t if self.kind == "rollout_innovation" else 0.0
-            r_ = 2 * m // self.S
-            Z = xi.copy()
-            for j in range(self.S):
-                ubar = np.sum(chrono[j * r_:(j + 1) * r_]) / r_
-                Z = self.rk4(Z, ubar, W, r_ * h, self.q, extra)
-            x_p = Z
-        elif self.kind == "smith":
-            x_p = zbuf[0] + xi - zbuf[2 * m]
-        else:
-            x_p = xi.copy()
+        x_p = PREDICTIONS[self.kind](self, xi, chrono, W, y_t, fields)
         # control law
         e = x_p - r[:n]
         Lam = np.concatenate([self.lam, [1.0]])
@@ -114,7 +116,7 @@ class NumpyController:
         else:
             psi_f = ps
             zeta_n = np.zeros((0, self.p))
-        if self.kind == "true_model":
+        if self.oracle:
             W_n = W.copy()
         else:
             Ws = W + h * self.gamma * (psi_f * y_t - self.sigma * (W - self.W0))
@@ -123,10 +125,31 @@ class NumpyController:
             else:
                 dist = np.linalg.norm(Ws - self.W0)
                 W_n = self.W0 + (Ws - self.W0) * min(1.0, self.rho / dist) if dist > 0 else Ws
-        parts = [xi_n, zeta_n.T.ravel(), W_n]
-        if m > 0:
-            parts.append(np.concatenate([[u], ubuf[:-1]]))
-        if self.kind == "smith":
-            z_n = self.rk4(zbuf[0], u, W, h, self.q)
-            parts.append(np.concatenate([z_n, zbuf[:2 * m].ravel()]))
-        return u, np.concatenate(parts), x_p
+        values = dict(xi_hat=xi_n, zeta=zeta_n.T.ravel(), W=W_n, ubuf=np.concatenate([[u], ubuf])[:2 * m])
+        values.update(UPDATES.get(self.kind, lambda *args: {})(self, fields, u, W))
+        return u, self.layout.pack(**values), x_p
+
+
+def _smith(ref, xi, chrono, W, y_t, own):
+    zbuf = ref.smith_buffer(own)
+    return zbuf[0] + xi - zbuf[2 * ref.m]
+
+
+def _smith_update(ref, own, u, W):
+    """The delay-free model one period ahead with u, shifted in front of the buffer."""
+    zbuf = ref.smith_buffer(own)
+    z_n = ref.rk4(zbuf[0], u, W, ref.h, ref.q)
+    return {"zbuf": np.concatenate([z_n, zbuf[:2 * ref.m].ravel()])}
+
+
+PREDICTIONS = {
+    "rollout": lambda ref, xi, chrono, W, y_t, own: ref.rollout(xi, chrono, W),
+    "rollout_innovation": lambda ref, xi, chrono, W, y_t, own: ref.rollout(xi, chrono, W, ref.L * y_t),
+    "smith": _smith,
+    "none": lambda ref, xi, chrono, W, y_t, own: xi.copy(),
+    "true_model": lambda ref, xi, chrono, W, y_t, own: ref.rollout(xi, chrono, W),
+}
+"""x_p of every shipped predictor kind, from its description (design/predictors.py's table)."""
+
+UPDATES = {"smith": _smith_update}
+"""The next values of a kind's own state fields (kinds without fields keep none)."""

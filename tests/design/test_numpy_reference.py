@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from ncskit.design import controller_layout, controller_step, initial_controller_state
+from ncskit.design import controller_layout, controller_step, initial_controller_state, registered_predictors
 
-from design.reference_numpy import NumpyController
+from design.reference_numpy import PREDICTIONS, NumpyController
 
 
 def pendulum_f(x, ga=9.8, mc=1.0, m=0.1, l=0.5):
@@ -68,3 +68,11 @@ def test_controller_step_matches_numpy(plant, changes, pendulum, third_order):
     assert worst_s <= 1e-10, worst_s
     # the run must exercise the controller, not sit at zero
     assert np.max(np.abs(s_ca)) > 1e-3
+
+
+def test_every_registered_kind_is_checked_against_numpy(pendulum, third_order):
+    """A kind added to the registry must get a numpy prediction here and a variant above."""
+    assert set(PREDICTIONS) == set(registered_predictors())
+    tested = {(pendulum if plant == "pendulum" else third_order).with_(**changes).predictor.kind
+              for plant, changes in VARIANTS}
+    assert tested == set(registered_predictors())

@@ -1,11 +1,11 @@
-"""All six baselines on one scenario; the expected order on the benchmark.
+"""Every baseline on one scenario; the expected order on the benchmark.
 
 On the shipped (certifiable) pendulum design the NN model has learned the open-loop-unstable
 pendulum, and the classic Smith predictor x_p = z_k + xi_hat - z_{k-2m} runs that model open loop,
 so z and z_{k-2m} grow like exp(4 t) and Smith diverges: the textbook limitation of the Smith
 predictor for unstable plants. There no compensation is the worst of the *other* baselines and
 Smith is asserted to diverge. On the earlier pendulum design (stable model polynomial
-(s+2)^2, W0 = 0, observer poles -20/-40), no compensation is the worst of all six.
+(s+2)^2, W0 = 0, observer poles -20/-40), no compensation is the worst of all.
 """
 import math
 
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ncskit.design import Design
-from ncskit.simulation.baselines import BASELINES, baseline_table, run_baselines
+from ncskit.simulation.baselines import baseline_labels, baseline_table, run_baselines
 from ncskit.simulation.scenario import named_scenario
 
 EARLIER_PENDULUM = {
@@ -35,7 +35,7 @@ EARLIER_PENDULUM = {
 def _run(design):
     sc = named_scenario(design, "default", t_final=5.0)
     run = run_baselines(design, sc, after=2.5)
-    assert list(run.trajectories) == [label for label, _ in BASELINES]
+    assert list(run.trajectories) == baseline_labels()
     first = next(iter(run.trajectories.values()))
     for label, tr in run.trajectories.items():
         assert np.array_equal(tr.disturbance, first.disturbance), label
@@ -46,7 +46,7 @@ def _run(design):
 
 
 @pytest.mark.parametrize("which", ["shipped", "earlier"])
-def test_six_baselines_same_scenario_expected_order(design, which):
+def test_baselines_same_scenario_expected_order(design, which):
     run, rms = _run(design if which == "shipped" else Design.from_dict(EARLIER_PENDULUM))
     assert rms["true model"] <= rms["NN rollout"]
     others = {k: v for k, v in rms.items() if k != "classic Smith"}
