@@ -30,6 +30,8 @@ perfect model and a perfect estimate the observer reproduces the plant's RK4 ste
 """
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import casadi as ca
 import numpy as np
 
@@ -49,15 +51,24 @@ __all__ = [
     "initial_loop_state",
 ]
 
-_CACHE: dict[tuple, ca.Function] = {}
+CACHE_SIZE = 32
+"""How many built Functions ``_cached`` keeps (least recently used dropped first)."""
+
+_CACHE: OrderedDict[tuple, ca.Function] = OrderedDict()
 
 
-def _cached(kind: str, design, build, *extra):
+def _cached(what: str, design, build, *args):
+    """``build()`` once per (what, design hash, predictor entry, args), kept in a bounded LRU cache."""
     # the predictor's registry entry is part of the key: the design hash covers its name, not its code
-    key = (kind, design.hash, predictor_kind(design.predictor.kind), *extra)
-    if key not in _CACHE:
-        _CACHE[key] = build()
-    return _CACHE[key]
+    key = (what, design.hash, predictor_kind(design.predictor.kind), *args)
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    value = build()
+    _CACHE[key] = value
+    while len(_CACHE) > CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return value
 
 
 def controller_layout(design) -> Layout:
