@@ -101,7 +101,7 @@ def numpy_loop(design, t_final: float):
     N = int(round(t_final / h))
     t = np.arange(N) * h
     R = design.reference.vector(t, n)
-    D = design.scenario.disturbance_samples(t)
+    D = design.scenario.disturbance_profile().samples(t)
     x = design.x0.copy()
     xi = design.xhat0.copy()
     zeta = np.zeros((n - 1, W0.size))
@@ -236,7 +236,7 @@ def package_peer_loop(design, t_final: float):
     # the controller at t_k uses the reference at its own time t_k (as the DDE's kappa(., t - T) does
     # for the input that lands at t)
     Rall = design.reference.vector(t, n)
-    Dall = design.scenario.disturbance_samples(t)
+    Dall = design.scenario.disturbance_profile().samples(t)
     state = np.concatenate([design.x0, np.tile(design.x0, m), np.zeros(m)])
     start = time.perf_counter()
     _, X = loop.run(state, Rall, Dall)
@@ -260,7 +260,7 @@ def compiled_mapaccum(design, t_final: float):
     comp = time.perf_counter() - start
     t = np.arange(N) * h
     R = design.reference.vector(t, n)
-    D = design.scenario.disturbance_samples(t)[None, :]
+    D = design.scenario.disturbance_profile().samples(t)[None, :]
     best = np.inf
     for _ in range(3):
         s = ca.DM(initial_loop_state(design))

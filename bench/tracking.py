@@ -80,7 +80,7 @@ def tube_room(design) -> float:
     """Radius of the largest ball around every point of the reference tube that fits inside Omega."""
     n = design.n
     ref = design.reference
-    bounds = np.array([ref.amplitude * ref.omega**k for k in range(n)])
+    bounds = ref.derivative_amplitudes(n - 1)
     centre = np.zeros(n)
     centre[0] = ref.offset
     lo, hi = np.array(design.plant.omega.lo), np.array(design.plant.omega.hi)

@@ -166,8 +166,7 @@ class Design:
     @cached_property
     def plant(self) -> Plant:
         ps = self.plant_settings
-        return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi,
-                           disturbance=self.scenario.disturbance_samples)
+        return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi)
 
     @cached_property
     def basis(self) -> RBFBasis:

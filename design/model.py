@@ -8,7 +8,6 @@ where ``f_hat(x) = f0_hat(x) + [A_s x]_n`` estimates the paper's f.
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 from .layout import weight_layout
 __all__ = ["regressor", "NNModel", "TrueModel", "rk4"]
@@ -116,6 +115,3 @@ def rk4(rhs, x, dt: float, steps: int):
         x = x + hh / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return x
 
-
-def as_dm(v) -> ca.DM:
-    return ca.DM(np.asarray(v, dtype=float))

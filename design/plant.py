@@ -82,9 +82,6 @@ class Plant:
         Actuator saturation ``|u| <= u_max``.
     params : dict
         Physical parameters (kept for the design file and the hash).
-    disturbance : callable, optional
-        ``d(t)`` for simulation (numpy times -> samples); the design sets it from its scenario.
-        Never seen by the controller; the analysis only uses ``|d| <= b_d``.
     """
 
     name: str
@@ -98,7 +95,6 @@ class Plant:
     omega: Box
     u_max: float
     params: dict = field(default_factory=dict)
-    disturbance: Callable | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         if not isinstance(self.n, int) or self.n < 1:

@@ -34,7 +34,7 @@ def registered_plants() -> list[str]:
     return sorted(_BUILDERS)
 
 
-def build_plant(name: str, params: dict, u_max: float, b_d: float, omega_lo, omega_hi, disturbance=None) -> Plant:
+def build_plant(name: str, params: dict, u_max: float, b_d: float, omega_lo, omega_hi) -> Plant:
     """Instantiate a registered plant; unknown parameters or names raise ``ValueError``."""
     if name not in _BUILDERS:
         raise ValueError(f"plant.name = {name!r}: not a registered plant; known: {registered_plants()!r}")
@@ -45,4 +45,4 @@ def build_plant(name: str, params: dict, u_max: float, b_d: float, omega_lo, ome
     full = {**defaults, **params}
     parts = builder(full)
     return Plant(name=name, n=len(omega_lo), omega=Box(tuple(omega_lo), tuple(omega_hi)), u_max=u_max, b_d=b_d,
-                 params=full, disturbance=disturbance, **parts)
+                 params=full, **parts)

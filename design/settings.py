@@ -13,6 +13,7 @@ import numpy as np
 from .file_format import renamed_hint, warn_renamed
 from .polynomials import poly_from_roots, require_finite, require_hurwitz
 from .predictors import predictor_kind
+from .signals import Disturbance, sine
 
 __all__ = [
     "PlantSettings",
@@ -324,16 +325,73 @@ class ReferenceSettings(_Settings):
         object.__setattr__(self, "omega", _scalar("reference.omega", self.omega, nonneg=True))
         object.__setattr__(self, "offset", _scalar("reference.offset", self.offset))
 
-    def vector(self, t, n: int) -> np.ndarray:
-        """(y_d, y_d', ..., y_d^(n)) at times t: shape (n+1,) or (n+1, len(t))."""
+    def vector(self, t, n: int, libm: bool = False) -> np.ndarray:
+        """(y_d, y_d', ..., y_d^(n)) at times t.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times.
+        n : int
+            Highest derivative (the plant order).
+        libm : bool
+            Evaluate the sines with the C library's sin, as exported C code does (``signals.sine``).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n+1,) for a scalar t, else (n+1, len(t)).
+
+        Examples
+        --------
+        >>> ReferenceSettings(amplitude=1.0, omega=2.0).vector(0.0, 2).round(12).tolist()
+        [0.0, 2.0, 0.0]
+        """
         t = np.asarray(t, dtype=float)
-        rows = [self.amplitude * self.omega**k * np.sin(self.omega * t + k * np.pi / 2) for k in range(n + 1)]
+        amplitudes = self.derivative_amplitudes(n)
+        rows = [amplitudes[k] * sine(self.omega * t + k * np.pi / 2, libm) for k in range(n + 1)]
         rows[0] = rows[0] + self.offset
         return np.array(rows)
 
+    def derivative_amplitudes(self, n: int) -> np.ndarray:
+        """The amplitudes A omega^k of the sinusoids y_d^(k) - offset [k = 0], k = 0..n.
+
+        Parameters
+        ----------
+        n : int
+            Highest derivative.
+
+        Returns
+        -------
+        numpy.ndarray
+            Length n + 1.
+
+        Examples
+        --------
+        >>> ReferenceSettings(amplitude=0.5, omega=2.0).derivative_amplitudes(2).tolist()
+        [0.5, 1.0, 2.0]
+        """
+        return np.array([self.amplitude * self.omega**k for k in range(n + 1)])
+
     def derivative_bounds(self, n: int) -> np.ndarray:
-        """sup_t |y_d^(k)| for k = 0..n (the reference tube)."""
-        b = np.array([self.amplitude * self.omega**k for k in range(n + 1)])
+        """sup_t |y_d^(k)| for k = 0..n (the reference tube).
+
+        Parameters
+        ----------
+        n : int
+            Highest derivative.
+
+        Returns
+        -------
+        numpy.ndarray
+            Length n + 1.
+
+        Examples
+        --------
+        >>> ReferenceSettings(amplitude=0.5, omega=2.0, offset=-1.0).derivative_bounds(1).tolist()
+        [1.5, 1.0]
+        """
+        b = self.derivative_amplitudes(n)
         b[0] += abs(self.offset)
         return b
 
@@ -363,8 +421,17 @@ class ScenarioSettings(_Settings):
         object.__setattr__(self, "initial_radius", _scalar("scenario.initial_radius", self.initial_radius, nonneg=True))
         object.__setattr__(self, "seed", _int("scenario.seed", self.seed, 0))
 
-    def disturbance_samples(self, t) -> np.ndarray:
-        t = np.asarray(t, dtype=float)
-        if self.disturbance == "none":
-            return np.zeros_like(t)
-        return self.d_amplitude * np.sin(self.d_omega * t)
+    def disturbance_profile(self) -> Disturbance:
+        """The scenario's disturbance as a profile: ``d_amplitude sin(d_omega t)``, or none.
+
+        Returns
+        -------
+        Disturbance
+
+        Examples
+        --------
+        >>> ScenarioSettings(disturbance="sine", d_amplitude=0.1, d_omega=2.0).disturbance_profile().kind
+        'sine'
+        """
+        kind = "sine" if self.disturbance == "sine" else "none"
+        return Disturbance(kind=kind, amplitude=self.d_amplitude, omega=self.d_omega)

@@ -125,7 +125,10 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     t = np.arange(N) * h
     reference = design.reference if reference is None else reference
     R = reference.vector(t, n)
-    D = design.scenario.disturbance_samples(t) if disturbance is None else np.asarray(disturbance, dtype=float)
+    if disturbance is None:
+        D = design.scenario.disturbance_profile().samples(t, design.scenario.seed)
+    else:
+        D = np.asarray(disturbance, dtype=float)
     if D.shape != (N,):
         raise ValueError(f"disturbance has shape {D.shape}; need ({N},) samples for t_final = {t_final}")
     if not np.all(np.isfinite(D)):

@@ -7,6 +7,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .validation import RADII  # noqa: E402
+
 __all__ = ["plot_comparison", "plot_run", "plot_mc_envelope"]
 
 
@@ -111,9 +113,8 @@ def plot_mc_envelope(mc, out, radii=None, stem: str = "mc_envelope", formats=("p
     ``radii`` maps observer/prediction/tracking to the certified radius (the tube half-width in
     error coordinates); inf or missing radii are not drawn.
     """
-    names = ("observer", "prediction", "tracking")
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    for ax, name in zip(axes, names):
+    fig, axes = plt.subplots(len(RADII), 1, figsize=(9, 9), sharex=True)
+    for ax, name in zip(axes, RADII):
         env = mc.envelopes[name]
         import warnings
 

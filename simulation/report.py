@@ -2,8 +2,7 @@
 
 ``validation_step(design)`` is what ``ncskit demo`` and ``ncskit simulate`` print: one line per
 certified radius with its conservatism ratio, and one line for the Lyapunov decay. Without a
-certificate argument it asks ``ncskit.verification.certify`` for one; if the verification layer
-cannot be imported the lines say so (nothing is skipped silently).
+certificate argument it asks ``ncskit.verification.certify`` for one.
 """
 from __future__ import annotations
 
@@ -17,13 +16,11 @@ __all__ = ["ValidationStep", "validation_step", "get_certificate"]
 
 
 def get_certificate(design, certificate=None):
-    """``(certificate, note)``: the given one, else ``certify(design)``; ``(None, reason)`` if unavailable."""
+    """``(certificate, note)``: the given one, else ``certify(design)``."""
     if certificate is not None:
         return certificate, "certificate given"
-    try:
-        from ncskit.verification import certify
-    except ImportError as exc:  # the verification layer is optional for a bare simulation
-        return None, f"no certificate: ncskit.verification.certify is not importable ({exc})"
+    from ncskit.verification import certify  # on use: the verification layer loads cvxpy
+
     return certify(design), "certificate from ncskit.verification.certify"
 
 
@@ -32,15 +29,12 @@ class ValidationStep:
     """A run of the design's own scenario, the certificate used and the validation result."""
 
     trajectory: Trajectory
-    certificate: object | None
-    validation: Validation | None
+    certificate: object
+    validation: Validation
     note: str
 
     def lines(self) -> list:
         """One line per certified radius (each containing "conservatism"), then the Lyapunov line."""
-        if self.validation is None:
-            return [f"{name:10s} conservatism ratio: not computed ({self.note})"
-                    for name in ("observer", "prediction", "tracking")]
         head = "certificate passed" if self.validation.certificate_passed else "certificate did NOT pass all checks"
         return [f"[{head}] " + line if i == 0 else line for i, line in enumerate(self.validation.lines())]
 
@@ -63,5 +57,4 @@ def validation_step(design, certificate=None, scenario: Scenario | None = None, 
     scenario = scenario_from_design(design, t_final) if scenario is None else scenario
     traj = simulate_scenario(design, scenario, return_states=True, backend=backend)
     cert, note = get_certificate(design, certificate)
-    val = None if cert is None else validate(traj, cert)
-    return ValidationStep(trajectory=traj, certificate=cert, validation=val, note=note)
+    return ValidationStep(trajectory=traj, certificate=cert, validation=validate(traj, cert), note=note)

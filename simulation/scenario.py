@@ -2,18 +2,10 @@
 
 A ``Scenario`` fixes everything a run needs besides the design: the horizon, the plant and
 observer initial states, the reference y_d(t) and the disturbance samples d_k (held over each
-period h by the zero-order hold). Every random choice is drawn from a ``numpy`` generator
-seeded by ``Scenario.seed``, so a scenario reproduces its samples exactly.
-
-Disturbance profiles (``Disturbance.kind``):
-
-- ``sine``: ``d(t) = a sin(omega t + phase)``;
-- ``step``: ``d(t) = a`` for ``t >= t_step``, else 0;
-- ``random``: bounded band-limited random, a random-phase multisine
-  ``d(t) = sum_i a_i sin(omega_i t + phi_i)`` with ``omega_i`` uniform in ``(0, omega_c]``,
-  ``a_i >= 0`` and ``sum_i a_i = a``, so ``|d(t)| <= a`` holds for every t (not only in
-  probability) and the spectrum is exactly limited to ``omega_c``;
-- ``none``: d = 0.
+period h by the zero-order hold), drawn from a ``Disturbance`` profile (``ncskit.design.signals``)
+with the scenario's ``seed``, so a scenario reproduces its samples exactly. A design's own
+``[scenario]`` section (``ScenarioSettings``) is the source of its default scenario
+(``scenario_from_design``); ``named_scenario`` varies it.
 
 The amplitude must not exceed the design's bound b_d unless ``allow_exceeding_bd`` is set:
 a certificate is only claimed for ``|d| <= b_d``.
@@ -25,75 +17,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ncskit.design.settings import ReferenceSettings
+from ncskit.design.signals import DISTURBANCE_KINDS, Disturbance
 
-__all__ = ["Disturbance", "Scenario", "scenario_from_design", "named_scenario", "SCENARIO_NAMES",
-           "sample_initial_states"]
+__all__ = ["Disturbance", "DISTURBANCE_KINDS", "Scenario", "scenario_from_design", "named_scenario",
+           "SCENARIO_NAMES", "sample_initial_states"]
 
-DISTURBANCE_KINDS = ("sine", "step", "random", "none")
 SCENARIO_NAMES = ("default", "sine", "step", "random", "none")
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """A disturbance profile; ``samples(t, seed)`` gives d at the sample times.
-
-    Parameters
-    ----------
-    kind : {"sine", "step", "random", "none"}
-    amplitude : float
-        ``a >= 0``; ``max |d| <= a`` for every kind.
-    omega : float
-        Angular frequency of ``sine``; cut-off ``omega_c`` of ``random``.
-    phase : float
-        Phase of ``sine``.
-    t_step : float
-        Switch-on time of ``step``.
-    components : int
-        Number of sinusoids in ``random``.
-    """
-
-    kind: str = "sine"
-    amplitude: float = 0.0
-    omega: float = 1.0
-    phase: float = 0.0
-    t_step: float = 0.0
-    components: int = 16
-
-    def __post_init__(self):
-        if self.kind not in DISTURBANCE_KINDS:
-            raise ValueError(f"disturbance kind = {self.kind!r}: must be one of {DISTURBANCE_KINDS}")
-        for name in ("amplitude", "omega", "phase", "t_step"):
-            v = getattr(self, name)
-            if not np.isfinite(v):
-                raise ValueError(f"disturbance {name} = {v!r}: must be finite")
-        if self.amplitude < 0:
-            raise ValueError(f"disturbance amplitude = {self.amplitude!r}: must be >= 0")
-        if self.kind == "random" and (self.omega <= 0 or self.components < 1):
-            raise ValueError(f"random disturbance: need omega (cut-off) > 0 and components >= 1, got "
-                             f"omega = {self.omega!r}, components = {self.components!r}")
-
-    def samples(self, t, seed: int = 0) -> np.ndarray:
-        """d at the times ``t`` (1-D), reproducible from ``seed``."""
-        t = np.asarray(t, dtype=float)
-        a = self.amplitude
-        if self.kind == "none" or a == 0:
-            return np.zeros_like(t)
-        if self.kind == "sine":
-            return a * np.sin(self.omega * t + self.phase)
-        if self.kind == "step":
-            return np.where(t >= self.t_step, a, 0.0)
-        rng = np.random.default_rng(seed)
-        k = self.components
-        omegas = rng.uniform(0.0, self.omega, k)
-        omegas[omegas == 0] = self.omega  # uniform on (0, omega_c]
-        weights = rng.uniform(0.0, 1.0, k)
-        amps = a * weights / weights.sum()
-        phases = rng.uniform(0.0, 2 * np.pi, k)
-        return (amps[:, None] * np.sin(omegas[:, None] * t[None, :] + phases[:, None])).sum(axis=0)
-
-    def to_dict(self) -> dict:
-        return {"kind": self.kind, "amplitude": self.amplitude, "omega": self.omega, "phase": self.phase,
-                "t_step": self.t_step, "components": self.components}
 
 
 @dataclass(frozen=True)
@@ -164,14 +93,13 @@ class Scenario:
 def scenario_from_design(design, t_final: float | None = None) -> Scenario:
     """The design's own ``[scenario]`` section as a ``Scenario`` (sine or no disturbance)."""
     sc = design.scenario
-    kind = "sine" if sc.disturbance == "sine" else "none"
     return Scenario(
         name="default",
         t_final=sc.t_final if t_final is None else float(t_final),
         x0=tuple(design.x0),
         xhat0=tuple(design.xhat0),
         reference=design.reference,
-        disturbance=Disturbance(kind=kind, amplitude=sc.d_amplitude, omega=sc.d_omega if sc.d_omega > 0 else 1.0),
+        disturbance=sc.disturbance_profile(),
         seed=sc.seed,
     )
 

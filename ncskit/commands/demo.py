@@ -46,6 +46,7 @@ def run(args) -> int:
 
 
 def _certificate(design, out):
+    from ncskit.simulation.validation import RADII
     from ncskit.verification import certify
 
     cert = certify(design)
@@ -53,7 +54,7 @@ def _certificate(design, out):
     print(f"\ncertificate: {len(cert.checks) - len(failed)}/{len(cert.checks)} checks pass "
           f"({'PASSED' if cert.passed else 'FAILED: ' + ', '.join(c.name for c in failed)}), "
           f"{cert.wall_time:.1f} s")
-    print("  radii: " + ", ".join(f"{k} {cert.radii[k]:.4g}" for k in ("observer", "prediction", "tracking")))
+    print("  radii: " + ", ".join(f"{k} {cert.radii[k]:.4g}" for k in RADII))
     path = out.claim("certificate.json")
     path.write_text(cert.to_json())
     print(f"  written to {path} (all checks: `ncskit certify FILE`)")
@@ -75,7 +76,6 @@ def _validation(design, cert, out):
 def _export(design, cert, out):
     """Export the controller step as C, build it, and compare its loop with Python for 2 s."""
     import io
-    import math
     import shutil
     import subprocess
 
@@ -97,12 +97,11 @@ def _export(design, cert, out):
     N = int(round(2.0 / design.timing.h))
     csv = subprocess.run([str(result.directory / "ncs_example"), str(N)], capture_output=True, text=True, check=True)
     c = np.genfromtxt(io.StringIO(csv.stdout), delimiter=",", names=True)
-    h, n, ref, sc = design.timing.h, design.n, design.reference, design.scenario
-    t = np.arange(N) * h
-    R = np.array([[ref.amplitude * ref.omega**k * math.sin(ref.omega * tk + k * math.pi / 2) for tk in t]
-                  for k in range(n + 1)])
-    R[0] = R[0] + ref.offset
-    D = np.array([[sc.d_amplitude * math.sin(sc.d_omega * tk) if sc.disturbance == "sine" else 0.0 for tk in t]])
+    n = design.n
+    t = np.arange(N) * design.timing.h
+    # the C library's sin, as the exported loop computes its inputs: Python then reproduces it bit for bit
+    R = design.reference.vector(t, n, libm=True)
+    D = design.scenario.disturbance_profile().samples(t, libm=True)[None, :]
     _, G = loop_rollout(design, N)(initial_loop_state(design), R, D)
     u_py = diag_layout(n).get(G.T, "u")[:, 0]
     worst = float(np.max(np.abs(c["u"] - u_py) / (1 + np.abs(u_py))))

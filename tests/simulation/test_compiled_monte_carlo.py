@@ -73,7 +73,7 @@ def test_compiled_loop_equals_the_mapaccum(design):
 
     N = 1500
     t = np.arange(N) * design.timing.h
-    R, D = design.reference.vector(t, design.n), design.scenario.disturbance_samples(t)[None, :]
+    R, D = design.reference.vector(t, design.n), design.scenario.disturbance_profile().samples(t)[None, :]
     s0 = initial_loop_state(design)
     S_vm, G_vm = loop_rollout(design, N)(s0, R, D)
     S_all, G_all = compiled_rollout(design, N, with_states=True)(s0, R, D)
