@@ -254,9 +254,9 @@ def compiled_mapaccum(design, t_final: float):
 
     h, n = design.timing.h, design.n
     N = int(round(t_final / h))
-    K = 2000 if N % 2000 == 0 else N
+    per_call = 2000 if N % 2000 == 0 else N
     start = time.perf_counter()
-    fun = compile_function(rollout_function(design, K, with_states=False), design.hash)
+    fun = compile_function(rollout_function(design, per_call, with_states=False), design.hash)
     comp = time.perf_counter() - start
     t = np.arange(N) * h
     R = design.reference.vector(t, n)
@@ -265,8 +265,8 @@ def compiled_mapaccum(design, t_final: float):
     for _ in range(3):
         s = ca.DM(initial_loop_state(design))
         start = time.perf_counter()
-        for k in range(0, N, K):
-            s, G = fun(s, R[:, k:k + K], D[:, k:k + K])
+        for k in range(0, N, per_call):
+            s, G = fun(s, R[:, k:k + per_call], D[:, k:k + per_call])
             G.full()
         best = min(best, time.perf_counter() - start)
     return comp, best

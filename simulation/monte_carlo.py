@@ -5,9 +5,9 @@ Each run r draws its plant initial state uniformly from the certified initial ba
 (default: the bounded band-limited random multisine with ``|d| <= b_d``) with its own seed
 ``SeedSequence(seed).spawn(runs)[r]``, so the whole ensemble is reproducible from ``seed``.
 
-Work is done by ``loop_function(design, K).map(B, "thread", threads)`` (the compiled C loop of
+Work is done by ``loop_function(design, per_call).map(B, "thread", threads)`` (the compiled C loop of
 ``simulation.compiled``; with ``backend="vm"`` the mapaccum ``rollout_function``): B runs advance
-K samples per call, in parallel on ``threads`` native threads, with inputs and outputs in numpy
+``per_call`` samples (``chunk``, at most the horizon) per call, in parallel on ``threads`` native threads, with inputs and outputs in numpy
 arrays through CasADi's buffer interface. A tqdm bar counts runs. Memory stays bounded: per batch
 the three certified error norms are computed at full resolution and kept only as their maximum
 over windows of ``stride`` samples (an envelope that never under-reports an error: a diverged,
@@ -68,13 +68,13 @@ class MonteCarloResult:
         return out
 
 
-def _run_function(design, K, backend):
+def _run_function(design, per_call, backend):
     from .compiled import loop_function, rollout_function
 
     if backend == "compiled":
-        return loop_function(design, K, with_states=False)
+        return loop_function(design, per_call, with_states=False)
     if backend == "vm":
-        return rollout_function(design, K, with_states=False)
+        return rollout_function(design, per_call, with_states=False)
     raise ValueError(f"backend = {backend!r}: must be 'compiled' or 'vm'")
 
 
@@ -131,13 +131,13 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     children = np.random.SeedSequence(seed).spawn(runs + 1)
     x0s = sample_initial_states(design, runs, x0_radius, seed=int(children[0].generate_state(1)[0]))
     seeds = np.array([int(c.generate_state(1)[0]) for c in children[1:]], dtype=np.int64)
-    K = min(chunk, -(-N // stride) * stride)
-    total = -(-N // K) * K
+    per_call = min(chunk, -(-N // stride) * stride)
+    total = -(-N // per_call) * per_call
     R = np.zeros((n + 1, total))
     R[:, :N] = design.reference.vector(t, n)
     xd = design.reference.vector(t - T, n)[:n].T  # (N, n)
     W = -(-N // stride)
-    job = _Job(design, N, K, total, stride, W, m, R, xd, disturbance, threads, batch, backend)
+    job = _Job(design, N, per_call, total, stride, W, m, R, xd, disturbance, threads, batch, backend)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -164,7 +164,7 @@ class _Job:
 
     design: object
     N: int
-    K: int
+    per_call: int
     total: int
     stride: int
     W: int
@@ -179,7 +179,7 @@ class _Job:
 
 def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
     """Simulate the runs with initial states ``x0s`` and disturbance seeds ``seeds``: windowed envelopes, divergence."""
-    design, N, K, total, stride, W, m = job.design, job.N, job.K, job.total, job.stride, job.W, job.m
+    design, N, per_call, total, stride, W, m = job.design, job.N, job.per_call, job.total, job.stride, job.W, job.m
     R, xd, disturbance, threads, batch = job.R, job.xd, job.disturbance, job.threads, job.batch
     n = design.n
     t = np.arange(N) * design.timing.h
@@ -189,7 +189,7 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
     runs = len(seeds)
     env = {name: np.full((runs, W), np.nan) for name in RADII}
     diverged = np.zeros(runs, dtype=bool)
-    base = _run_function(design, K, job.backend)
+    base = _run_function(design, per_call, job.backend)
     size, n_ref, n_diag = base.size1_in(0), base.size1_in(1), base.size1_out(1)
     mapped = {}
     for b0 in range(0, runs, batch):
@@ -198,17 +198,17 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
             # the reference (input 1) is the same for every run: passed once, repeated inside CasADi
             par = base.map(B, "thread", threads)
             S_sym = ca.MX.sym("state0", size, B)
-            R_sym = ca.MX.sym("R", n_ref, K)
-            D_sym = ca.MX.sym("D", 1, B * K)
+            R_sym = ca.MX.sym("R", n_ref, per_call)
+            D_sym = ca.MX.sym("D", 1, B * per_call)
             mapped[B] = ca.Function(f"mc_{B}", [S_sym, R_sym, D_sym], par(S_sym, ca.repmat(R_sym, 1, B), D_sym))
         # CasADi's buffer interface: inputs and outputs live in these numpy arrays (column-major,
         # run j's columns side by side), so no conversion to and from DM per call
         buf, evaluate = mapped[B].buffer()
         S_in = np.concatenate([initial_loop_state(design, x0s[b0 + j]) for j in range(B)])
         S_out = np.empty(size * B)
-        R_in = np.empty(n_ref * K)
-        D_in = np.empty(K * B)
-        G_out = np.empty(n_diag * K * B)
+        R_in = np.empty(n_ref * per_call)
+        D_in = np.empty(per_call * B)
+        G_out = np.empty(n_diag * per_call * B)
         buf.set_arg(0, memoryview(S_in))
         buf.set_arg(1, memoryview(R_in))
         buf.set_arg(2, memoryview(D_in))
@@ -218,17 +218,17 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
         for j in range(B):
             D[j, :N] = disturbance.samples(t, int(seeds[b0 + j]))
         XX = np.empty((B, total, 3 * n))
-        G = G_out.reshape(B, K, n_diag)
-        for k in range(0, total, K):
-            R_in[:] = R[:, k:k + K].T.ravel()
-            D_in[:] = D[:, k:k + K].ravel()
+        G = G_out.reshape(B, per_call, n_diag)
+        for k in range(0, total, per_call):
+            R_in[:] = R[:, k:k + per_call].T.ravel()
+            D_in[:] = D[:, k:k + per_call].ravel()
             evaluate()
             if buf.ret():
                 raise RuntimeError(f"monte_carlo: the loop evaluation failed (status {buf.ret()})")
-            XX[:, k:k + K] = G[:, :, fields]
+            XX[:, k:k + per_call] = G[:, :, fields]
             S_in[:] = S_out
             if bar is not None:
-                bar.update(B * K / total)
+                bar.update(B * per_call / total)
         X, XI, XP = XX[:, :N, :n], XX[:, :N, n:2 * n], XX[:, :N, 2 * n:]
         bad = ~np.all(np.isfinite(X), axis=(1, 2))
         diverged[b0:b0 + B] = bad
@@ -261,7 +261,7 @@ def _run_in_processes(job: _Job, x0s, seeds, processes: int, bar=None):
     from concurrent.futures import ProcessPoolExecutor
 
     # compile or load once in the parent, so that the workers find the library in the cache
-    _run_function(job.design, job.K, job.backend)
+    _run_function(job.design, job.per_call, job.backend)
     parts = np.array_split(np.arange(len(seeds)), min(processes, len(seeds)))
     _FORKED["job"] = job
     _FORKED["blocks"] = [(x0s[p], seeds[p]) for p in parts]
