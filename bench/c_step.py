@@ -1,4 +1,4 @@
-"""Speed of the exported C controller step (issue 5): ``ncs_step`` per call against a flop-count limit.
+"""Speed of the exported C controller step: ``ncs_step`` per call against a flop-count limit.
 
     .venv/bin/python bench/c_step.py [--calls 100000] [--repeats 3] [--cflags "-O2"] [--out bench/c_step.json]
 

@@ -13,7 +13,7 @@
     it cannot run the sampled NN observer/rollout controller, so the peer loop is the plant with
     the delayed-state feedback law u(t) = kappa(x(t - 2T), t - T), applied through the delay T
     (true f and g, no saturation), outputs every h. With the package's lambda = k = 10 this
-    uncompensated loop diverges (DESIGN 7), so the peer uses lambda = k = 5, where it tracks within
+    uncompensated loop diverges (tests/design/test_benchmark.py), so the peer uses lambda = k = 5, where it tracks within
     0.02. It is the lighter workload (no observer, no 2T rollout); see bench/RESULTS.md.
 
 Then a Monte Carlo of ``--mc`` runs (default 1000) of the 20 s benchmark with CasADi map on 2

@@ -1,4 +1,4 @@
-"""Tracking benchmark (issue 7): every method of the simulation layer on the shipped benchmark plants.
+"""Tracking benchmark: every method of the simulation layer on the shipped benchmark plants.
 
 For each plant (``ncskit.design.BENCHMARK_DESIGNS``) and each delay T it prints one table row per method:
 steady-state max and RMS of e = y - y_d(t - T), the ratio of max|e| to the true-model (oracle) predictor, the

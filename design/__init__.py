@@ -1,7 +1,27 @@
-"""ncskit.design: plants, the RBF basis, observer/predictor/controller design and the symbolic loop."""
-from . import benchmarks  # noqa: F401  (registers the shipped plants)
+"""ncskit.design: plants, the RBF basis, observer/predictor/controller design and the symbolic loop.
+
+The public API, by concept:
+
+- the design: ``Design``, ``load_design``, ``save_design``, the settings of each section, the file
+  format (``DESIGN_FORMAT``, ``DesignFormatWarning``) and the shipped ``*_design()`` benchmarks;
+- plants: ``Plant``, ``Box``, ``register_plant``, ``build_plant``, ``registered_plants``;
+- the parts derived from a design: ``RBFBasis``, ``ObserverGains``, ``design_observer``, the models
+  ``NNModel``, ``TrueModel``, ``regressor`` and the integrator ``rk4``;
+- predictors: ``PredictorKind``, ``PredictorStep`` and the registry functions;
+- the loop as CasADi Functions: ``controller_step``, ``plant_step``, ``loop_step``, ``loop_rollout``
+  (``LoopRollout``) and their states ``initial_controller_state``, ``initial_loop_state``;
+- state layouts: ``Layout``, ``controller_layout``, ``loop_layout``, ``weight_layout``, ``aux_layout``,
+  ``diag_layout``;
+- signals: ``Disturbance``.
+"""
 from .basis import RBFBasis
-from .benchmarks import BENCHMARK_DESIGNS, pendulum_design, third_order_design, van_der_pol_design
+from .benchmarks import (
+    BENCHMARK_DESIGNS,
+    pendulum_design,
+    pendulum_fast_design,
+    third_order_design,
+    van_der_pol_design,
+)
 from .closed_loop import (
     LoopRollout,
     controller_layout,
@@ -13,7 +33,8 @@ from .closed_loop import (
     loop_step,
     plant_step,
 )
-from .design import DESIGN_FORMAT, Design, load_design, save_design
+from .design import Design, load_design, save_design
+from .file_format import DESIGN_FORMAT, DesignFormatWarning
 from .layout import Layout, aux_layout, diag_layout, weight_layout
 from .model import NNModel, TrueModel, regressor, rk4
 from .observer import ObserverGains, design_observer
@@ -40,5 +61,67 @@ from .settings import (
     ScenarioSettings,
     TimingSettings,
 )
+from .signals import Disturbance
 
-__all__ = [name for name in dir() if not name.startswith("_")]
+__all__ = [
+    # the design and its file
+    "Design",
+    "load_design",
+    "save_design",
+    "DESIGN_FORMAT",
+    "DesignFormatWarning",
+    "PlantSettings",
+    "TimingSettings",
+    "CompanionSettings",
+    "BasisSettings",
+    "ObserverSettings",
+    "AdaptationSettings",
+    "PredictorSettings",
+    "ControllerSettings",
+    "ReferenceSettings",
+    "ScenarioSettings",
+    "BENCHMARK_DESIGNS",
+    "pendulum_design",
+    "pendulum_fast_design",
+    "van_der_pol_design",
+    "third_order_design",
+    # plants
+    "Plant",
+    "Box",
+    "register_plant",
+    "build_plant",
+    "registered_plants",
+    # derived parts and models
+    "RBFBasis",
+    "ObserverGains",
+    "design_observer",
+    "NNModel",
+    "TrueModel",
+    "regressor",
+    "rk4",
+    # predictors
+    "PredictorKind",
+    "PredictorStep",
+    "register_predictor",
+    "unregister_predictor",
+    "predictor_kind",
+    "predictor_kinds",
+    "registered_predictors",
+    # the loop
+    "controller_step",
+    "plant_step",
+    "loop_step",
+    "loop_rollout",
+    "LoopRollout",
+    "initial_controller_state",
+    "initial_loop_state",
+    # layouts
+    "Layout",
+    "controller_layout",
+    "loop_layout",
+    "weight_layout",
+    "aux_layout",
+    "diag_layout",
+    # signals
+    "Disturbance",
+]

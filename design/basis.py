@@ -30,6 +30,12 @@ class RBFBasis:
     grid_shape : tuple of int, optional
         Set when the centres form a tensor grid (``RBFBasis.grid``); enables the separable,
         tighter Lipschitz bound.
+
+    Examples
+    --------
+    >>> basis = RBFBasis.grid([-1.0, -1.0], [1.0, 1.0], [3, 2], [0.5, 1.0])
+    >>> basis.size, basis.dim, float(basis.phi_numpy([-1.0, -1.0])[0])
+    (6, 2, 1.0)
     """
 
     centers: np.ndarray
@@ -54,7 +60,21 @@ class RBFBasis:
 
     @classmethod
     def grid(cls, lo, hi, points_per_dim, widths) -> "RBFBasis":
-        """Centres on a tensor grid over the box ``[lo, hi]`` (endpoints included)."""
+        """A basis with its centres on a tensor grid over the box ``[lo, hi]`` (endpoints included).
+
+        Parameters
+        ----------
+        lo, hi : array_like
+            Corners of the box (length q).
+        points_per_dim : int or array_like
+            Centres per coordinate (a single one sits in the middle).
+        widths : array_like
+            Width of the Gaussians per coordinate.
+
+        Returns
+        -------
+        RBFBasis
+        """
         lo = require_finite("basis.lo", lo)
         hi = require_finite("basis.hi", hi)
         pts = np.atleast_1d(np.asarray(points_per_dim))
@@ -79,7 +99,17 @@ class RBFBasis:
         return self.centers.shape[1]
 
     def phi(self, x) -> ca.SX:
-        """Symbolic Phi(x) (l x 1) for an ``SX``/``MX`` column x, or numbers for a numpy vector."""
+        """Phi(x), symbolic for a CasADi x and numeric otherwise.
+
+        Parameters
+        ----------
+        x : SX/MX/DM column or array
+            A point of R^q.
+
+        Returns
+        -------
+        SX/MX column (l x 1), or numpy array (l,)
+        """
         if isinstance(x, (ca.SX, ca.MX, ca.DM)):
             if x.shape[0] != self.dim:
                 raise ValueError(f"basis input has length {x.shape[0]}, basis dimension is {self.dim}")
@@ -166,6 +196,15 @@ class RBFBasis:
 
         A caller that contracts the same weights at many points (the RK4 stages of the rollout)
         folds them once. Off the ratio form the weights come back unchanged.
+
+        Parameters
+        ----------
+        weights : SX/MX/DM column
+            Weights of the l nodes.
+
+        Returns
+        -------
+        SX/MX/DM column
         """
         if self._ratio_axes is None:
             return weights
@@ -188,10 +227,16 @@ class RBFBasis:
 
         Parameters
         ----------
-        weights : SX/MX column or array of length ``size``
-        x : SX/MX column or array of length ``dim``
+        weights : SX/MX column or array
+            One weight per node (length ``size``).
+        x : SX/MX column or array
+            The point (length ``dim``).
         folded : bool
             ``weights`` already went through ``fold_weights``.
+
+        Returns
+        -------
+        SX/MX scalar, or float for a numeric x
         """
         if not isinstance(x, (ca.SX, ca.MX, ca.DM)):
             if folded:
@@ -221,26 +266,49 @@ class RBFBasis:
         return terms[0] if base is None else base * terms[0]
 
     def phi_numpy(self, x) -> np.ndarray:
-        """Phi at points ``x`` of shape (q,) -> (l,) or (N, q) -> (N, l)."""
+        """Phi at numeric points.
+
+        Parameters
+        ----------
+        x : array_like
+            Shape (q,) or (N, q).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (l,) or (N, l).
+        """
         x = np.asarray(x, dtype=float)
         z = (x[..., None, :] - self.centers) / self.widths
         return np.exp(-0.5 * np.sum(z * z, axis=-1))
 
     def jacobian_numpy(self, x) -> np.ndarray:
-        """dPhi/dx at x (q,) -> (l, q)."""
+        """The Jacobian dPhi/dx at a numeric point.
+
+        Parameters
+        ----------
+        x : array_like
+            Shape (q,).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (l, q).
+        """
         x = np.asarray(x, dtype=float)
         diff = x - self.centers
         return -(self.phi_numpy(x)[:, None]) * diff / self.widths**2
 
     @cached_property
     def phi_function(self) -> ca.Function:
+        """Phi as a CasADi Function of x."""
         x = ca.SX.sym("x", self.dim)
         return ca.Function("Phi", [x], [self.phi(x)])
 
     # Lipschitz bounds ------------------------------------------------------------------------------
     @property
     def lipschitz_per_node(self) -> float:
-        """sup_x ||dPhi_i/dx|| = e^{-1/2} / eta_min for every node (DESIGN 3)."""
+        """sup_x ||dPhi_i/dx|| = e^{-1/2} / eta_min for every node."""
         return _EXP_HALF / float(np.min(self.widths))
 
     @cached_property

@@ -1,4 +1,4 @@
-"""Shipped example plants (DESIGN 7) and their designs.
+"""Shipped example plants and their designs (examples/*.toml are these designs, saved).
 
 - ``pendulum``: inverted pendulum on a cart, the usual adaptive-control benchmark.
 - ``van_der_pol``: a second-order Van der Pol-type oscillator with state-dependent input gain.
@@ -85,11 +85,22 @@ PENDULUM_PRIOR = [
 
 
 def pendulum_design():
-    """The DESIGN 7 benchmark: T = 50 ms each way, h = 1 ms, y_d = (pi/30) sin t, d = 0.1 sin 2t.
+    """The pendulum benchmark: T = 50 ms each way, h = 1 ms, y_d = (pi/30) sin t, d = 0.1 sin 2t.
 
     The certifiability-related settings (u_max, observer poles, learn f and g, gamma, sigma, the ball of radius
-    0.005 around the identified prior, the 7x5 basis, A_s from (s+0.1)^2) are those for which
-    ``ncskit.verification.certify`` passes every check; see docs/theory.md and the CONTRACT notes.
+    rho = 0.005 around the identified prior, the 7x5 basis, A_s from (s+0.1)^2) are those for which
+    ``ncskit.verification.certify`` passes every check; see docs/theory.md.
+
+    Returns
+    -------
+    Design
+        The design of examples/pendulum.toml.
+
+    Examples
+    --------
+    >>> d = pendulum_design()
+    >>> d.timing.m, d.predictor.kind, d.adaptation.rho
+    (50, 'rollout', 0.005)
     """
     from .design import Design
 
@@ -131,8 +142,18 @@ def van_der_pol_design():
 
     A_s from (s+0.1)^2 (so f0 = f + 0.01 x1 + 0.2 x2 is nearly f), g_c = 1.03 (g is in [1, 1.07] on the reference
     tube), sigma = 1e-5 with gamma = 1e5 and the identified prior VAN_DER_POL_PRIOR (the weights start at the
-    batch least-squares fit, so learning only refines): tuned with bench/tracking.py (issue 7, bench/RESULTS.md
+    batch least-squares fit, so learning only refines): tuned with bench/tracking.py (bench/RESULTS.md
     "Tracking").
+
+    Returns
+    -------
+    Design
+        The design of examples/van_der_pol.toml.
+
+    Examples
+    --------
+    >>> van_der_pol_design().timing.m
+    20
     """
     from .design import Design
 
@@ -161,7 +182,17 @@ def third_order_design():
     A_s from (s+0.1)^3, g_c = 2.48 (g = 2 + 0.5 cos x1 near the tube), gamma = 2e7 with sigma = 1.5e-8: the filtered
     regressor N(s)^-1 psi is ~300x smaller than psi, so the adaptation gain must be that large. The predictor is the
     innovation-held rollout: it beats the plain rollout in tracking and in delay margin on this plant (empirical,
-    outside the theorems; issue 7, bench/RESULTS.md "Tracking").
+    outside the theorems; bench/RESULTS.md "Tracking").
+
+    Returns
+    -------
+    Design
+        The design of examples/third_order.toml.
+
+    Examples
+    --------
+    >>> third_order_design().n
+    3
     """
     from .design import Design
 
@@ -184,11 +215,20 @@ def third_order_design():
 
 
 def pendulum_fast_design():
-    """The best-tracking pendulum variant (issue 7): ``pendulum_design()`` with the innovation-held rollout.
+    """The best-tracking pendulum variant: ``pendulum_design()`` with the innovation-held rollout.
 
     Everything else is the certified design. The held innovation L y~ over the 2T horizon acts as a constant
     disturbance estimate; it is outside the theorems (``covered_by_proof`` fails for it), so this design is
     empirical only. Shipped as examples/pendulum_fast.toml; bench/RESULTS.md "Tracking" has its numbers.
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    >>> pendulum_fast_design().predictor.kind
+    'rollout_innovation'
     """
     return pendulum_design().with_(predictor={"kind": "rollout_innovation"})
 

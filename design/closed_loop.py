@@ -72,11 +72,44 @@ def _cached(what: str, design, build, *args):
 
 
 def controller_layout(design) -> Layout:
+    """The controller state of ``design``: the shared fields, then its predictor kind's own.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    Layout
+        ``controller_state_layout`` with the kind's ``state_fields``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> controller_layout(pendulum_design().with_(predictor={"kind": "smith"})).names
+    ('xi_hat', 'zeta', 'W', 'ubuf', 'zbuf')
+    """
     own = predictor_kind(design.predictor.kind).state_fields(design)
     return controller_state_layout(design.n, design.regressor_size, design.timing.m, own)
 
 
 def loop_layout(design) -> Layout:
+    """The loop state of ``design``: plant, controller and both delay lines.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    Layout
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> loop_layout(pendulum_design()).sizes[2:]
+    (50, 50)
+    """
     return loop_state_layout(design.n, controller_layout(design), design.timing.m)
 
 
@@ -179,7 +212,27 @@ def _build_controller_step(design) -> ca.Function:
 
 
 def controller_step(design) -> ca.Function:
-    """``(y_m, ref, valid, state) -> (u, state_next, aux)``; ``valid = 0`` marks a dropped sample."""
+    """One controller step as a CasADi Function (the module docstring's equations).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    casadi.Function
+        ``(y_m, ref, valid, state) -> (u, state_next, aux)``: y_m = y(t_k - T), ref the (n+1)-vector of
+        ``ReferenceSettings.vector``, ``valid = 0`` marks a dropped sample, state and state_next in
+        ``controller_layout``, aux in ``aux_layout``. Built once per design (bounded cache).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> u, nxt, aux = controller_step(d)(0.05, d.reference.vector(0.0, d.n), 1.0, initial_controller_state(d))
+    >>> nxt.shape[0] == controller_layout(d).size
+    True
+    """
     return _cached("controller", design, lambda: _build_controller_step(design))
 
 
@@ -194,7 +247,23 @@ def _build_plant_step(design) -> ca.Function:
 
 
 def plant_step(design) -> ca.Function:
-    """``(x, u, d) -> x_next``: RK4 over one period h with u and d held (zero-order hold)."""
+    """The plant over one period as a CasADi Function: RK4 with u and d held (zero-order hold).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    casadi.Function
+        ``(x, u, d) -> x_next`` (``timing.rk4_substeps`` RK4 steps over h).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> float(plant_step(pendulum_design())([0.0, 0.0], 0.0, 0.0)[0])
+    0.0
+    """
     return _cached("plant", design, lambda: _build_plant_step(design))
 
 
@@ -228,7 +297,25 @@ def _build_loop_step(design) -> ca.Function:
 
 
 def loop_step(design) -> ca.Function:
-    """``(loop_state, ref_k, d_k) -> (loop_state_next, diag_k)``: controller, both delay lines, plant."""
+    """One sample of the networked loop as a CasADi Function: controller, both delay lines, plant.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    casadi.Function
+        ``(loop_state, ref_k, d_k) -> (loop_state_next, diag_k)``, the state in ``loop_layout``, the
+        diagnostics in ``diag_layout``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> loop_step(d).size1_out(1) == diag_layout(d.n).size
+    True
+    """
     return _cached("loop", design, lambda: _build_loop_step(design))
 
 
@@ -240,6 +327,21 @@ class LoopRollout:
     (``diag_layout``). The work is done by ``chunk``, a CasADi ``mapaccum`` of ``loop_step`` over
     at most ``CHUNK`` samples, called repeatedly: building one mapaccum over all N samples costs
     superlinear time in N (about 8 s for N = 20000 on the pendulum, 0.3 s for 1000).
+
+    Parameters
+    ----------
+    design : Design
+    steps : int
+        Number of samples N (>= 1).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> t = np.arange(10) * d.timing.h
+    >>> states, diags = LoopRollout(d, 10)(initial_loop_state(d), d.reference.vector(t, d.n), np.zeros((1, 10)))
+    >>> states.shape == (loop_layout(d).size, 10), diags.shape == (diag_layout(d.n).size, 10)
+    (True, True)
     """
 
     CHUNK = 1000
@@ -257,6 +359,22 @@ class LoopRollout:
             self._tail = _cached("mapaccum", design, lambda: loop_step(design).mapaccum("ncs_rollout", rest), rest)
 
     def __call__(self, state0, R, D):
+        """Run the loop from ``state0``.
+
+        Parameters
+        ----------
+        state0 : array_like
+            Loop state before the first sample (``loop_layout``).
+        R : (n+1, N) array
+            Reference vectors, one column per sample.
+        D : (1, N) array
+            Disturbance samples.
+
+        Returns
+        -------
+        (states, diags) : numpy arrays
+            Column k: the loop state after step k, and the diagnostics of step k.
+        """
         R = np.atleast_2d(np.asarray(R, dtype=float))
         D = np.atleast_2d(np.asarray(D, dtype=float))
         if R.shape[1] != self.steps or D.shape[1] != self.steps:
@@ -276,12 +394,50 @@ class LoopRollout:
 
 
 def loop_rollout(design, steps: int) -> LoopRollout:
-    """The loop over ``steps`` samples via ``mapaccum`` (see ``LoopRollout``)."""
+    """The loop over ``steps`` samples via ``mapaccum``.
+
+    Parameters
+    ----------
+    design : Design
+    steps : int
+        Number of samples.
+
+    Returns
+    -------
+    LoopRollout
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> loop_rollout(pendulum_design(), 2500).size
+    1000
+    """
     return LoopRollout(design, steps)
 
 
 def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
-    """Controller state with xi_hat = xhat0, zero filters, W = W0 (the prior), empty buffers."""
+    """The controller at rest: xi_hat = xhat0, zero filters, W = W0, empty buffers, the predictor's initial state.
+
+    Parameters
+    ----------
+    design : Design
+    xhat0 : array_like, optional
+        Initial estimate (default the scenario's).
+    W0 : array_like, optional
+        Initial weights (default the prior).
+
+    Returns
+    -------
+    numpy.ndarray
+        In ``controller_layout(design)``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design().with_(predictor={"kind": "smith", "blocks": 4}, timing={"T": 0.002})
+    >>> controller_layout(d).get(initial_controller_state(d, xhat0=[0.1, 0.0]), "zbuf").tolist()
+    [0.1, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1, 0.0]
+    """
     lay = controller_layout(design)
     n, p, m = design.n, design.regressor_size, design.timing.m
     xhat0 = design.xhat0 if xhat0 is None else np.asarray(xhat0, dtype=float)
@@ -291,7 +447,28 @@ def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
 
 
 def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:
-    """Loop state: plant at x0, controller at rest, sensor line filled with y(0), actuator line with 0."""
+    """The loop at t = 0: plant at x0, controller at rest, sensor line filled with y(0), actuator line with 0.
+
+    Parameters
+    ----------
+    design : Design
+    x0 : array_like, optional
+        The plant's state at t = 0; its first entry fills the sensor line (default ``design.x0``).
+    xhat0, W0 : array_like, optional
+        The controller's initial estimate and weights, as in ``initial_controller_state``.
+
+    Returns
+    -------
+    numpy.ndarray
+        In ``loop_layout(design)``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> loop_layout(d).get(initial_loop_state(d, x0=[0.2, 0.0]), "yline")[:3].tolist()
+    [0.2, 0.2, 0.2]
+    """
     x0 = design.x0 if x0 is None else np.asarray(x0, dtype=float)
     m = design.timing.m
     return loop_layout(design).pack(

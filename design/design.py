@@ -30,7 +30,7 @@ from .settings import (
     TimingSettings,
 )
 
-__all__ = ["Design", "load_design", "save_design", "DESIGN_FORMAT"]
+__all__ = ["Design", "load_design", "save_design"]
 
 _SECTIONS = {
     "plant": PlantSettings,
@@ -54,6 +54,38 @@ class Design:
     ``gains``) are computed once on demand. Construct with ``Design.from_dict``, ``load_design``,
     or ``dataclasses.replace`` on an existing design (``Design.with_``) to change a part; every
     route re-runs the cross-part validation.
+
+    Parameters
+    ----------
+    plant_settings : PlantSettings
+        Section ``[plant]``.
+    timing : TimingSettings
+        Section ``[timing]``: h, T, RK4 sub-steps.
+    companion : CompanionSettings
+        Section ``[companion]``: the poles of A_s.
+    basis_settings : BasisSettings
+        Section ``[basis]``: the RBF grid.
+    observer : ObserverSettings
+        Section ``[observer]``: N(s) and alpha0.
+    adaptation : AdaptationSettings
+        Section ``[adaptation]``: the learning law and its projection.
+    predictor : PredictorSettings
+        Section ``[predictor]``: the kind and its rollout blocks.
+    controller : ControllerSettings
+        Section ``[controller]``: Lambda, k, g_lo.
+    reference : ReferenceSettings
+        Section ``[reference]``: y_d(t).
+    scenario : ScenarioSettings
+        Section ``[scenario]``: the default run and the certified initial ball.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> d.n, d.timing.m, d.regressor_size
+    (2, 50, 70)
+    >>> d.with_(timing={"T": 0.02}).timing.m
+    20
     """
 
     plant_settings: PlantSettings
@@ -102,7 +134,19 @@ class Design:
     # construction ----------------------------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict, source: str = "design") -> "Design":
-        """Build from the TOML-shaped dict ``{"plant": {...}, "timing": {...}, ...}``."""
+        """Build from the TOML-shaped dict ``{"plant": {...}, "timing": {...}, ...}``.
+
+        Parameters
+        ----------
+        data : dict
+            One table per section; ``format`` optional (``file_format.upgrade_design_dict``).
+        source : str
+            What to call the design in messages.
+
+        Returns
+        -------
+        Design
+        """
         data = upgrade_design_dict(data, source)
         unknown = sorted(set(data) - set(_SECTIONS))
         if unknown:
@@ -131,13 +175,30 @@ class Design:
         )
 
     def to_dict(self) -> dict:
+        """The design as the TOML-shaped dict of the current format (``from_dict`` reads it back).
+
+        Returns
+        -------
+        dict
+        """
         out = _DesignDict(format=DESIGN_FORMAT)
         for section, attr in zip(_SECTIONS, (f.name for f in fields(self))):
             out[section] = getattr(self, attr).to_dict()
         return out
 
     def with_(self, **changes) -> "Design":
-        """Copy with whole sections or single keys replaced: ``d.with_(timing={"T": 0.08})``."""
+        """Copy with whole sections or single keys replaced: ``d.with_(timing={"T": 0.08})``.
+
+        Parameters
+        ----------
+        **changes : dict
+            Section name -> the keys to replace (``observer={"poles": [...]}`` replaces the whole section).
+
+        Returns
+        -------
+        Design
+            Validated again; ``self`` is unchanged.
+        """
         data = self.to_dict()
         for section, value in changes.items():
             section, value, renamed = rename_section(section, value)
@@ -161,20 +222,24 @@ class Design:
     # derived parts ---------------------------------------------------------------------------------
     @property
     def n(self) -> int:
+        """The plant order."""
         return len(self.plant_settings.omega_lo)
 
     @cached_property
     def plant(self) -> Plant:
+        """The plant built from ``[plant]`` (registry name, parameters, bounds)."""
         ps = self.plant_settings
         return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi)
 
     @cached_property
     def basis(self) -> RBFBasis:
+        """The RBF basis of ``[basis]``."""
         bs = self.basis_settings
         return RBFBasis.grid(bs.lo, bs.hi, bs.points, bs.widths)
 
     @cached_property
     def gains(self) -> ObserverGains:
+        """The observer gains (L, A_o, b0, the filter 1/N(s)) from A_s, N(s) and alpha0."""
         return design_observer(self.companion.poly, self.observer.filter_roots, self.observer.alpha0)
 
     @property
@@ -191,10 +256,12 @@ class Design:
 
     @property
     def x0(self) -> np.ndarray:
+        """The plant's initial state of the scenario (zeros unless given)."""
         return np.array(self.scenario.x0) if self.scenario.x0 else np.zeros(self.n)
 
     @property
     def xhat0(self) -> np.ndarray:
+        """The observer's initial estimate of the scenario (zeros unless given)."""
         return np.array(self.scenario.xhat0) if self.scenario.xhat0 else np.zeros(self.n)
 
     @cached_property
@@ -211,10 +278,29 @@ class Design:
         return hashlib.sha256(blob).hexdigest()
 
     def to_toml(self) -> str:
+        """The design as the text of a design file (current format).
+
+        Returns
+        -------
+        str
+        """
         return tomli_w.dumps(self.to_dict())
 
     @classmethod
     def from_toml(cls, text: str, source: str = "design file") -> "Design":
+        """Parse the text of a design file (a file without ``format`` is taken as the current one).
+
+        Parameters
+        ----------
+        text : str
+            TOML text.
+        source : str
+            What to call the file in messages.
+
+        Returns
+        -------
+        Design
+        """
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -235,7 +321,27 @@ class _DesignDict(dict):
 
 
 def load_design(path) -> Design:
-    """Read a design TOML file (``ValueError`` with the reason on any problem)."""
+    """Read a design TOML file (``ValueError`` with the reason on any problem).
+
+    A file of an older format is converted, with a one-line ``DesignFormatWarning``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The design file.
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from ncskit.design import pendulum_design
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "pendulum.toml"
+    >>> load_design(save_design(pendulum_design(), path)) == pendulum_design()
+    True
+    """
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"design file {str(path)!r}: no such file")
@@ -243,7 +349,29 @@ def load_design(path) -> Design:
 
 
 def save_design(design: Design, path, overwrite: bool = False) -> Path:
-    """Write ``design`` as TOML; refuses to replace an existing file unless ``overwrite``."""
+    """Write ``design`` as TOML; refuses to replace an existing file unless ``overwrite``.
+
+    Parameters
+    ----------
+    design : Design
+    path : str or Path
+        Where to write.
+    overwrite : bool
+        Replace an existing file (otherwise ``FileExistsError``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from ncskit.design import pendulum_design
+    >>> path = save_design(pendulum_design(), pathlib.Path(tempfile.mkdtemp()) / "d.toml")
+    >>> path.read_text().splitlines()[0]
+    'format = "ncskit-design/2"'
+    """
     path = Path(path)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{str(path)!r} exists; pass overwrite=True to replace it")

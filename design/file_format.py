@@ -34,7 +34,14 @@ _KEY_RENAMES = {"predictor": {"substeps": "blocks"}, "adaptation": {"radius": "r
 
 
 class DesignFormatWarning(UserWarning):
-    """A design in an older format was read and converted to the current one."""
+    """A design in an older format was read and converted to the current one.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> warnings.simplefilter("error", DesignFormatWarning)  # make old files an error
+    >>> warnings.resetwarnings()
+    """
 
 
 def rename_section(section: str, table) -> tuple[str, object, list[str]]:

@@ -1,4 +1,4 @@
-"""The controller's internal models: the NN model (DESIGN 3) and the true-model oracle.
+"""The controller's internal models: the NN model and the true-model oracle, and the RK4 step.
 
 NN model: h_hat(x, v) = g_c v + W^T psi(x, v), psi = [Phi(x); v Phi(x)] (or Phi(x) when only f
 is learned), so f0_hat = W_f^T Phi and g_hat = g_c + W_g^T Phi. Both models expose
@@ -10,11 +10,33 @@ from __future__ import annotations
 import casadi as ca
 
 from .layout import weight_layout
+
 __all__ = ["regressor", "NNModel", "TrueModel", "rk4"]
 
 
 def regressor(design, x, v):
-    """psi(x, v) as a CasADi column."""
+    """The regressor psi(x, v) = [Phi(x); v Phi(x)] (Phi(x) when only f is learned), as in ``weight_layout``.
+
+    Parameters
+    ----------
+    design : Design
+    x : SX column
+        State (length n).
+    v : SX or float
+        Input.
+
+    Returns
+    -------
+    SX column
+        Length ``design.regressor_size``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> regressor(d, ca.SX.sym("x", 2), 1.0).shape == (d.regressor_size, 1)
+    True
+    """
     phi = design.basis.phi(x)
     if design.adaptation.learn == "f_only":
         return phi
@@ -22,7 +44,22 @@ def regressor(design, x, v):
 
 
 class NNModel:
-    """The learned model with weights ``W`` (symbolic or numeric)."""
+    """The learned model h_hat(x, v) = g_c v + W^T psi(x, v) with weights ``W`` (symbolic or numeric).
+
+    Parameters
+    ----------
+    design : Design
+    W : SX/DM column or array
+        The weights [W_f; W_g] (``weight_layout``).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> model = NNModel(d, ca.DM(d.prior))
+    >>> float(model.g_hat(ca.DM([0.0, 0.0]))) > 0
+    True
+    """
 
     def __init__(self, design, W):
         self.design = design
@@ -39,15 +76,49 @@ class NNModel:
         return self._folded[part]
 
     def f0_hat(self, x):
+        """The learned f0: f0_hat(x) = W_f^T Phi(x).
+
+        Parameters
+        ----------
+        x : SX/DM column
+            Where the NN is evaluated.
+
+        Returns
+        -------
+        SX/DM scalar
+        """
         return self.design.basis.weighted_sum(self._weights("f"), x, folded=True)
 
     def g_hat(self, x):
+        """The learned input gain g_hat(x) = g_c + W_g^T Phi(x) (g_c when only f is learned).
+
+        Parameters
+        ----------
+        x : SX/DM column
+            Where the gain is evaluated.
+
+        Returns
+        -------
+        SX/DM scalar
+            Before the clip to [g_lo, g_d] of the control law.
+        """
         g_c = self.design.adaptation.g_c
         if self.design.adaptation.learn == "f_only":
             return g_c + 0 * x[0]
         return g_c + self.design.basis.weighted_sum(self._weights("g"), x, folded=True)
 
     def f_hat(self, x):
+        """The estimate of the plant's f: f_hat(x) = f0_hat(x) + [A_s x]_n.
+
+        Parameters
+        ----------
+        x : SX/DM column
+            Point of the estimate (the control law uses x_p).
+
+        Returns
+        -------
+        SX/DM scalar
+        """
         return self.f0_hat(x) + ca.mtimes(self.A_s[-1, :], x)
 
     def held(self, v):
@@ -55,6 +126,16 @@ class NNModel:
 
         f0_hat + g_hat v = g_c v + (W_f + v W_g)^T Phi, so the weights are combined once per held
         input and every evaluation is one ``basis.weighted_sum``.
+
+        Parameters
+        ----------
+        v : SX or float
+            The held input.
+
+        Returns
+        -------
+        callable
+            ``rhs(x)``.
         """
         W_v = self._weights("f")
         if self.design.adaptation.learn == "f_and_g":
@@ -70,6 +151,19 @@ class NNModel:
         return rhs
 
     def rhs(self, x, v):
+        """A_s x + b [f0_hat(x) + g_hat(x) v].
+
+        Parameters
+        ----------
+        x : SX/DM column
+            State.
+        v : SX or float
+            Input.
+
+        Returns
+        -------
+        SX/DM column
+        """
         return self.held(v)(x)
 
 
@@ -80,7 +174,18 @@ def _e_n(n: int) -> ca.DM:
 
 
 class TrueModel:
-    """The plant's own f and g (oracle; a baseline for comparison only)."""
+    """The plant's own f and g in the place of the NN model (oracle; a baseline for comparison only).
+
+    Parameters
+    ----------
+    design : Design
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> float(TrueModel(pendulum_design()).f_hat(ca.DM([0.0, 0.0])))
+    0.0
+    """
 
     def __init__(self, design):
         self.design = design
@@ -88,24 +193,108 @@ class TrueModel:
         self.A_s = ca.DM(design.gains.A_s)
 
     def f_hat(self, x):
+        """The plant's f, used in the place of the estimate.
+
+        Parameters
+        ----------
+        x : SX/DM column
+            Point where f is evaluated.
+
+        Returns
+        -------
+        SX/DM scalar
+            f(x).
+        """
         return self.plant.f(x)
 
     def g_hat(self, x):
+        """The plant's g, used in the place of the estimate.
+
+        Parameters
+        ----------
+        x : SX/DM column
+            Point where g is evaluated.
+
+        Returns
+        -------
+        SX/DM scalar
+            g(x).
+        """
         return self.plant.g(x)
 
     def f0_hat(self, x):
+        """The plant's f0 = f - [A_s x]_n.
+
+        Parameters
+        ----------
+        x : SX/DM column
+            Point where f0 is evaluated.
+
+        Returns
+        -------
+        SX/DM scalar
+            f0(x).
+        """
         return self.plant.f(x) - ca.mtimes(self.A_s[-1, :], x)
 
     def rhs(self, x, v):
+        """The plant's own right-hand side, with input v and d = 0.
+
+        Parameters
+        ----------
+        x : SX/DM column
+            Plant state.
+        v : SX or float
+            Applied input.
+
+        Returns
+        -------
+        SX/DM column
+            x'.
+        """
         return self.plant.dynamics(x, v, 0.0)
 
     def held(self, v):
-        """``x -> rhs(x, v)`` (input held)."""
+        """The plant's right-hand side as a function of x alone, v held.
+
+        Parameters
+        ----------
+        v : SX or float
+            Input held over the evaluations.
+
+        Returns
+        -------
+        callable
+            ``x -> rhs(x, v)``.
+        """
         return lambda x: self.rhs(x, v)
 
 
 def rk4(rhs, x, dt: float, steps: int):
-    """``steps`` classical RK4 steps of size ``dt/steps`` for ``x' = rhs(x)`` (input held)."""
+    """``steps`` classical RK4 steps of size ``dt/steps`` for ``x' = rhs(x)`` (input held).
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(x)``, symbolic or numeric.
+    x : SX/DM column or array
+        Initial state.
+    dt : float
+        Interval.
+    steps : int
+        Number of RK4 steps over ``dt``.
+
+    Returns
+    -------
+    SX/DM column or array
+        The state after ``dt``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(float(rk4(lambda x: -x, np.array([1.0]), 1.0, 10)[0]), 6)  # exp(-1) = 0.367879...
+    0.36788
+    """
     hh = dt / steps
     for _ in range(steps):
         k1 = rhs(x)

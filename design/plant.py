@@ -16,7 +16,19 @@ SXFun = Callable[[ca.SX], ca.SX]
 
 @dataclass(frozen=True)
 class Box:
-    """Axis-aligned box ``{x : lo <= x <= hi}`` (the compact set Omega)."""
+    """Axis-aligned box ``{x : lo <= x <= hi}`` (the compact set Omega).
+
+    Parameters
+    ----------
+    lo, hi : tuple of float
+        Lower and upper corners (``lo < hi`` in every coordinate).
+
+    Examples
+    --------
+    >>> box = Box((-1.0, -2.0), (1.0, 2.0))
+    >>> box.dim, box.contains([0.5, 0.0]), box.halfwidth.tolist()
+    (2, True, [1.0, 2.0])
+    """
 
     lo: tuple[float, ...]
     hi: tuple[float, ...]
@@ -33,22 +45,48 @@ class Box:
 
     @property
     def dim(self) -> int:
+        """Dimension of the box."""
         return len(self.lo)
 
     @property
     def center(self) -> np.ndarray:
+        """Centre (lo + hi) / 2."""
         return 0.5 * (np.array(self.lo) + np.array(self.hi))
 
     @property
     def halfwidth(self) -> np.ndarray:
+        """Half-widths (hi - lo) / 2."""
         return 0.5 * (np.array(self.hi) - np.array(self.lo))
 
     def contains(self, x, margin: float = 0.0) -> bool:
+        """Whether x lies in the box shrunk by ``margin`` on every side.
+
+        Parameters
+        ----------
+        x : array_like
+            A point.
+        margin : float
+            Distance to keep from every face.
+
+        Returns
+        -------
+        bool
+        """
         x = np.asarray(x, dtype=float)
         return bool(np.all(x >= np.array(self.lo) + margin) and np.all(x <= np.array(self.hi) - margin))
 
     def grid(self, points_per_dim) -> np.ndarray:
-        """Tensor grid of points (rows), ``points_per_dim`` per coordinate, endpoints included."""
+        """Tensor grid of points (rows), endpoints included.
+
+        Parameters
+        ----------
+        points_per_dim : int or sequence of int
+            Points per coordinate.
+
+        Returns
+        -------
+        (N, dim) array
+        """
         pts = np.broadcast_to(np.asarray(points_per_dim, dtype=int), (self.dim,))
         axes = [np.linspace(l, h, int(p)) for l, h, p in zip(self.lo, self.hi, pts)]
         mesh = np.meshgrid(*axes, indexing="ij")
@@ -82,6 +120,13 @@ class Plant:
         Actuator saturation ``|u| <= u_max``.
     params : dict
         Physical parameters (kept for the design file and the hash).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> plant = pendulum_design().plant
+    >>> plant.n, plant.g_sign, float(plant.f_function()([0.0, 0.0]))
+    (2, 1, 0.0)
     """
 
     name: str
@@ -116,22 +161,63 @@ class Plant:
 
     # symbolic pieces -----------------------------------------------------------------------------
     def symbols(self) -> ca.SX:
+        """A fresh symbolic state.
+
+        Returns
+        -------
+        casadi.SX
+            Column ``x`` of length n.
+        """
         return ca.SX.sym("x", self.n)
 
     def dynamics(self, x: ca.SX, u, d) -> ca.SX:
-        """Right-hand side of eq. (1) with the applied input ``u`` and disturbance ``d``."""
+        """Right-hand side of eq. (1) with the applied input ``u`` and disturbance ``d``.
+
+        Parameters
+        ----------
+        x : SX column
+            State.
+        u, d : SX or float
+            Applied input u(t - T) and disturbance.
+
+        Returns
+        -------
+        SX column
+            x'.
+        """
         xdot = [x[i + 1] for i in range(self.n - 1)]
         xdot.append(self.f(x) + self.g(x) * u + d)
         return ca.vertcat(*xdot)
 
     def f_function(self) -> ca.Function:
+        """f as a CasADi Function.
+
+        Returns
+        -------
+        casadi.Function
+            ``x -> f(x)``.
+        """
         x = self.symbols()
         return ca.Function("f", [x], [self.f(x)])
 
     def g_function(self) -> ca.Function:
+        """g as a CasADi Function.
+
+        Returns
+        -------
+        casadi.Function
+            ``x -> g(x)``.
+        """
         x = self.symbols()
         return ca.Function("g", [x], [self.g(x)])
 
     def g_d_function(self) -> ca.Function:
+        """The known bound g_d as a CasADi Function.
+
+        Returns
+        -------
+        casadi.Function
+            ``x -> g_d(x)``.
+        """
         x = self.symbols()
         return ca.Function("g_d", [x], [self.g_d(x)])

@@ -17,7 +17,25 @@ __all__ = [
 
 
 def require_finite(name: str, value) -> np.ndarray:
-    """Return ``value`` as a float array, or raise ``ValueError`` naming ``name`` if it has NaN/inf."""
+    """``value`` as a float array, or ``ValueError`` naming ``name`` if it holds NaN or inf.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : array_like
+        Number or numbers to check.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``value`` as floats.
+
+    Examples
+    --------
+    >>> require_finite("timing.h", [0.001]).tolist()
+    [0.001]
+    """
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} = {np.asarray(value).tolist()!r}: must be finite (no NaN or inf)")
@@ -27,7 +45,20 @@ def require_finite(name: str, value) -> np.ndarray:
 def poly_from_roots(roots) -> np.ndarray:
     """Real monic coefficients ``[1, p1, ..., pn]`` of ``prod (s - r_i)``.
 
-    Complex roots must come in conjugate pairs; the imaginary residue is checked.
+    Parameters
+    ----------
+    roots : array_like
+        The roots; complex ones must come in conjugate pairs (the imaginary residue is checked).
+
+    Returns
+    -------
+    numpy.ndarray
+        n + 1 real coefficients, highest power first (``[1.0]`` for no roots).
+
+    Examples
+    --------
+    >>> poly_from_roots([-1.0, -2.0]).tolist()
+    [1.0, 3.0, 2.0]
     """
     roots = np.atleast_1d(np.asarray(roots, dtype=complex))
     coeffs = np.poly(roots) if roots.size else np.array([1.0])
@@ -37,7 +68,24 @@ def poly_from_roots(roots) -> np.ndarray:
 
 
 def is_hurwitz(coeffs, margin: float = 0.0) -> bool:
-    """True when every root of the monic polynomial has real part < -margin."""
+    """Whether every root of the monic polynomial has real part < -margin.
+
+    Parameters
+    ----------
+    coeffs : array_like
+        Monic coefficients ``[1, p1, ..., pn]``.
+    margin : float
+        Required distance of the roots from the imaginary axis.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> is_hurwitz([1.0, 3.0, 2.0]), is_hurwitz([1.0, -1.0])
+    (True, False)
+    """
     coeffs = np.asarray(coeffs, dtype=float)
     if coeffs.size <= 1:
         return True
@@ -45,7 +93,25 @@ def is_hurwitz(coeffs, margin: float = 0.0) -> bool:
 
 
 def require_hurwitz(name: str, coeffs) -> np.ndarray:
-    """Validate a monic Hurwitz polynomial; raise ``ValueError`` naming the parameter otherwise."""
+    """The coefficients of a monic Hurwitz polynomial, or ``ValueError`` naming the parameter.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    coeffs : array_like
+        Monic coefficients ``[1, p1, ..., pn]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``coeffs`` as floats.
+
+    Examples
+    --------
+    >>> require_hurwitz("companion.poles", [1.0, 0.2, 0.01]).tolist()
+    [1.0, 0.2, 0.01]
+    """
     coeffs = require_finite(name, coeffs)
     if coeffs.ndim != 1 or coeffs.size == 0 or coeffs[0] != 1.0:
         raise ValueError(f"{name} = {coeffs.tolist()!r}: must be monic coefficients [1, p1, ..., pn]")
@@ -59,7 +125,23 @@ def require_hurwitz(name: str, coeffs) -> np.ndarray:
 
 
 def companion(coeffs) -> np.ndarray:
-    """The paper's A_s (eq. 3): ones on the super-diagonal, last row ``[-a_n, ..., -a_1]``."""
+    """The companion matrix A_s of eq. (3): ones on the super-diagonal, last row ``[-a_n, ..., -a_1]``.
+
+    Parameters
+    ----------
+    coeffs : array_like
+        Monic coefficients ``[1, a1, ..., an]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        n x n matrix whose characteristic polynomial is ``coeffs``.
+
+    Examples
+    --------
+    >>> companion([1.0, 3.0, 2.0]).tolist()
+    [[0.0, 1.0], [-2.0, -3.0]]
+    """
     coeffs = np.asarray(coeffs, dtype=float)
     n = coeffs.size - 1
     A = np.zeros((n, n))

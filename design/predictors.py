@@ -68,6 +68,15 @@ class PredictorStep:
         The innovation y_m - c^T xi_hat (0 for a dropped sample).
     fields : dict
         The predictor's own state fields at step k, name -> SX column.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design().with_(timing={"T": 0.0})
+    >>> xi = ca.SX.sym("xi", 2)
+    >>> step = PredictorStep(d, NNModel(d, ca.DM(d.prior)), xi, [], ca.SX(0), {})
+    >>> predictor_kind("none").predict(step) is xi
+    True
     """
 
     design: object
@@ -79,14 +88,51 @@ class PredictorStep:
 
 
 def _no_fields(design) -> tuple:
+    """No state fields of its own (the default ``PredictorKind.state_fields``).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    tuple
+        Empty.
+    """
     return ()
 
 
 def _no_update(step: PredictorStep, u) -> dict:
+    """Nothing to update (the default ``PredictorKind.update``).
+
+    Parameters
+    ----------
+    step : PredictorStep
+    u : SX
+        The control of step k.
+
+    Returns
+    -------
+    dict
+        Empty.
+    """
     return {}
 
 
 def _no_initial(design, xhat0) -> dict:
+    """Nothing to initialise (the default ``PredictorKind.initial``).
+
+    Parameters
+    ----------
+    design : Design
+    xhat0 : array
+        The initial estimate.
+
+    Returns
+    -------
+    dict
+        Empty.
+    """
     return {}
 
 

@@ -71,6 +71,12 @@ class _Settings:
     """Shared dict conversion for the TOML round trip."""
 
     def to_dict(self) -> dict:
+        """The section as a TOML-ready table (tuples as lists, dicts sorted by key).
+
+        Returns
+        -------
+        dict
+        """
         out = {}
         for f in fields(self):
             v = getattr(self, f.name)
@@ -83,6 +89,17 @@ class _Settings:
 
     @classmethod
     def from_dict(cls, data: dict):
+        """The section from its TOML table; an unknown key raises ``ValueError``.
+
+        Parameters
+        ----------
+        data : dict
+            The table, key -> value.
+
+        Returns
+        -------
+        The settings object.
+        """
         known = {f.name for f in fields(cls)}
         unknown = set(data) - known
         if unknown:
@@ -93,7 +110,26 @@ class _Settings:
 
 @dataclass(frozen=True)
 class PlantSettings(_Settings):
-    """Which registered plant, its physical parameters, and the bounds the design relies on."""
+    """Which registered plant, its physical parameters, and the bounds the design relies on.
+
+    Parameters
+    ----------
+    name : str
+        A registered plant (``register_plant``).
+    u_max : float
+        Actuator saturation |u| <= u_max (> 0).
+    b_d : float
+        Disturbance bound |d| <= b_d (>= 0).
+    omega_lo, omega_hi : tuple of float
+        The region Omega where the NN approximation is claimed; their length is the plant order n.
+    params : dict
+        Physical parameters, overriding the plant's defaults.
+
+    Examples
+    --------
+    >>> PlantSettings("pendulum", 15.0, 0.1, (-0.6, -1.5), (0.6, 1.5)).omega_hi
+    (0.6, 1.5)
+    """
 
     section = "plant"
     name: str
@@ -119,7 +155,22 @@ class PlantSettings(_Settings):
 
 @dataclass(frozen=True)
 class TimingSettings(_Settings):
-    """Sampling period h, one-way delay T = m h, and RK4 sub-steps per sample."""
+    """Sampling period h, one-way delay T = m h, and RK4 sub-steps per sample.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period [s] (> 0).
+    T : float
+        One-way network delay [s], an integer multiple of h (>= 0).
+    rk4_substeps : int
+        RK4 steps per period, in the plant and the observer (>= 1).
+
+    Examples
+    --------
+    >>> TimingSettings(h=0.001, T=0.05).m
+    50
+    """
 
     section = "timing"
     h: float
@@ -148,6 +199,16 @@ class CompanionSettings(_Settings):
 
     The plant is written as x' = A_s x + b [f0(x) + g(x) u + d] with f0 = f - [A_s x]_n; A_s is the
     design's choice of the known linear part, not a model of the plant.
+
+    Parameters
+    ----------
+    poles : tuple of float
+        The n roots (Re < 0; complex ones in conjugate pairs).
+
+    Examples
+    --------
+    >>> CompanionSettings(poles=(-0.1, -0.1)).poly.tolist()
+    [1.0, 0.2, 0.010000000000000002]
     """
 
     section = "companion"
@@ -159,12 +220,28 @@ class CompanionSettings(_Settings):
 
     @property
     def poly(self) -> np.ndarray:
+        """Monic coefficients [1, a1, ..., an] of the polynomial with these roots."""
         return poly_from_roots(self.poles)
 
 
 @dataclass(frozen=True)
 class BasisSettings(_Settings):
-    """RBF centres on a grid over ``[lo, hi]`` with per-coordinate widths."""
+    """RBF centres on a grid over ``[lo, hi]`` with per-coordinate widths.
+
+    Parameters
+    ----------
+    lo, hi : tuple of float
+        Corners of the grid box (length n).
+    points : tuple of int
+        Centres per coordinate; l = prod(points) centres in all.
+    widths : tuple of float
+        Gaussian width per coordinate (> 0).
+
+    Examples
+    --------
+    >>> BasisSettings(lo=(-1.0,), hi=(1.0,), points=(5,), widths=(0.5,)).points
+    (5,)
+    """
 
     section = "basis"
     lo: tuple[float, ...]
@@ -195,6 +272,18 @@ class ObserverSettings(_Settings):
 
     A design file may give ``poles = [...]`` (the n observer poles) instead: the fastest real pole
     becomes -alpha0 and the others the roots of N (see ``from_poles``).
+
+    Parameters
+    ----------
+    filter_roots : tuple of float
+        The n-1 roots of N(s) (Re < 0).
+    alpha0 : float
+        The remaining observer pole is -alpha0 (alpha0 > 0).
+
+    Examples
+    --------
+    >>> ObserverSettings.from_poles([-100.0, -200.0])
+    ObserverSettings(filter_roots=(-100.0,), alpha0=200.0)
     """
 
     section = "observer"
@@ -204,7 +293,17 @@ class ObserverSettings(_Settings):
 
     @classmethod
     def from_poles(cls, poles) -> "ObserverSettings":
-        """Observer poles -> (roots of N, alpha0): -alpha0 is the real pole of largest magnitude."""
+        """The settings for given observer poles: -alpha0 is the real pole of largest magnitude, the rest are N's roots.
+
+        Parameters
+        ----------
+        poles : array_like
+            The n observer poles (Re < 0, at least one real).
+
+        Returns
+        -------
+        ObserverSettings
+        """
         p = np.atleast_1d(np.asarray(poles, dtype=complex))
         if not np.all(np.isfinite(p)):
             raise ValueError(f"observer.poles = {np.real_if_close(p).tolist()!r}: must be finite (no NaN or inf)")
@@ -221,6 +320,17 @@ class ObserverSettings(_Settings):
 
     @classmethod
     def from_dict(cls, data: dict):
+        """The section from its TOML table: ``filter_roots`` and ``alpha0``, or ``poles`` alone.
+
+        Parameters
+        ----------
+        data : dict
+            The ``[observer]`` table.
+
+        Returns
+        -------
+        ObserverSettings
+        """
         if "poles" in data:
             extra = set(data) - {"poles"}
             if extra:
@@ -240,6 +350,28 @@ class AdaptationSettings(_Settings):
 
     ``projection = "box"`` keeps ``|W_i - W0_i| <= rho``; ``"ball"`` keeps ``||W - W0|| <= rho`` (rho, the
     projection radius). An empty ``prior`` means W0 = 0.
+
+    Parameters
+    ----------
+    learn : {"f_and_g", "f_only"}
+        Learn W = [W_f; W_g] (f and g) or W_f only (g_hat = g_c).
+    g_c : float
+        The constant part of g_hat.
+    gamma : float
+        Learning rate (>= 0).
+    sigma : float
+        Leakage towards W0 (>= 0).
+    projection : {"box", "ball"}
+        Shape of the projection set around W0.
+    rho : float
+        Its radius (> 0).
+    prior : tuple of float
+        W0, one value per weight (empty: zeros).
+
+    Examples
+    --------
+    >>> AdaptationSettings(projection="ball", rho=0.005).rho
+    0.005
     """
 
     section = "adaptation"
@@ -271,8 +403,21 @@ class AdaptationSettings(_Settings):
 
 @dataclass(frozen=True)
 class PredictorSettings(_Settings):
-    """Which predictor (a registered kind, ``design.predictors``), and in how many input blocks the 2T rollout
-    integrates (must divide 2m)."""
+    """Which predictor, and in how many input blocks the 2T rollout integrates.
+
+    Parameters
+    ----------
+    kind : str
+        A registered predictor kind (``ncskit.design.predictors``).
+    blocks : int
+        Rollout blocks over the horizon of 2m samples (must divide 2m); each block holds the mean of its
+        inputs over ``timing.rk4_substeps`` RK4 steps.
+
+    Examples
+    --------
+    >>> PredictorSettings(kind="smith").blocks
+    20
+    """
 
     section = "predictor"
     kind: str = "rollout"
@@ -291,7 +436,22 @@ class PredictorSettings(_Settings):
 
 @dataclass(frozen=True)
 class ControllerSettings(_Settings):
-    """s = Lambda^T e_c with Lambda = [lam_1 .. lam_{n-1}, 1]; gain k; g_hat clipped to [g_lo, g_d]."""
+    """The sliding-surface law: s = Lambda^T e_c with Lambda = [lam_1 .. lam_{n-1}, 1]; gain k; g_hat clipped to [g_lo, g_d].
+
+    Parameters
+    ----------
+    lam : tuple of float
+        lam_1 .. lam_{n-1}; s^(n-1) + lam_{n-1} s^(n-2) + ... + lam_1 must be Hurwitz.
+    k : float
+        Sliding gain (> 0).
+    g_lo : float
+        Lower end of the clip of g_hat (> 0).
+
+    Examples
+    --------
+    >>> ControllerSettings(lam=(10.0,), k=10.0, g_lo=0.5).Lambda.tolist()
+    [10.0, 1.0]
+    """
 
     section = "controller"
     lam: tuple[float, ...]
@@ -308,12 +468,28 @@ class ControllerSettings(_Settings):
 
     @property
     def Lambda(self) -> np.ndarray:
+        """The surface vector [lam_1, ..., lam_{n-1}, 1]."""
         return np.array(list(self.lam) + [1.0])
 
 
 @dataclass(frozen=True)
 class ReferenceSettings(_Settings):
-    """y_d(t) = offset + amplitude sin(omega t); x_d = (y_d, y_d', ..., y_d^(n-1)) (eq. 5)."""
+    """The reference y_d(t) = offset + amplitude sin(omega t); x_d = (y_d, y_d', ..., y_d^(n-1)) (eq. 5).
+
+    Parameters
+    ----------
+    amplitude : float
+        Amplitude (>= 0).
+    omega : float
+        Angular frequency [rad/s] (>= 0).
+    offset : float
+        Constant offset.
+
+    Examples
+    --------
+    >>> ReferenceSettings(amplitude=0.1, omega=1.0).derivative_bounds(2).tolist()
+    [0.1, 0.1, 0.1]
+    """
 
     section = "reference"
     amplitude: float
@@ -398,7 +574,28 @@ class ReferenceSettings(_Settings):
 
 @dataclass(frozen=True)
 class ScenarioSettings(_Settings):
-    """The default simulation scenario and the initial set certified around it."""
+    """The default simulation scenario and the initial set certified around it.
+
+    Parameters
+    ----------
+    t_final : float
+        Horizon [s] (> 0).
+    x0, xhat0 : tuple of float
+        Plant and observer initial states (empty: zeros).
+    disturbance : {"sine", "none"}
+        d = d_amplitude sin(d_omega t), or d = 0.
+    d_amplitude, d_omega : float
+        Amplitude and angular frequency of the sine (>= 0).
+    initial_radius : float
+        Radius of the certified initial ball around x0 (>= 0).
+    seed : int
+        Seed of the scenario's random draws.
+
+    Examples
+    --------
+    >>> ScenarioSettings(t_final=5.0, x0=(0.05, 0.0)).x0
+    (0.05, 0.0)
+    """
 
     section = "scenario"
     t_final: float = 20.0

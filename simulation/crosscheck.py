@@ -26,7 +26,7 @@ from ncskit.design.closed_loop import controller_step, initial_controller_state
 __all__ = ["cvodes_plant_step", "CrossCheck", "crosscheck", "TOLERANCE"]
 
 TOLERANCE = 1e-6
-"""The issue's acceptance level for the RK4 error on the benchmark."""
+"""The largest RK4 error, against CVODES, that the cross-check accepts on the benchmark."""
 
 
 def cvodes_plant_step(design, tol: float = 1e-12) -> ca.Function:

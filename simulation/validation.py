@@ -1,6 +1,6 @@
 """Validation of a certificate's claims on simulated trajectories.
 
-A ``Certificate`` (contract: ``ncskit.verification.certify``) claims, for its design,
+A ``Certificate`` (made by ``ncskit.verification.certify``) claims, for its design,
 
 - ultimate bounds ("radii"): ``||x(t-T) - xi_hat(t)|| <= r_observer``,
   ``||x(t+T) - x_p(t)|| <= r_prediction`` and ``||x(t) - x_d(t-T)|| <= r_tracking`` after some
@@ -254,7 +254,8 @@ def validate(traj, certificate, t_ultimate: float | None = None, check_hash: boo
         Run with ``return_states=True`` for the Lyapunov check (without the controller states the
         Lyapunov check is reported as not applicable, never silently skipped).
     certificate : Certificate
-        Contract object: ``design_hash``, ``passed``, ``radii``, ``alpha``, ``beta``, ``lyapunov``.
+        Anything with ``design_hash``, ``passed``, ``radii``, ``alpha``, ``beta`` and ``lyapunov`` (as
+        ``ncskit.verification.Certificate``).
     t_ultimate : float, optional
         Start of the tail for the empirical ultimate bounds.
     check_hash : bool

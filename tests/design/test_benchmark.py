@@ -1,4 +1,4 @@
-"""The pendulum benchmark of DESIGN 7: the oracle tracks, no compensation loses stability."""
+"""The pendulum benchmark (design.benchmarks): the oracle tracks, no compensation loses stability."""
 import casadi as ca
 import numpy as np
 import pytest

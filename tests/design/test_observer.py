@@ -10,9 +10,9 @@ from ncskit.design.polynomials import poly_from_roots
 S_POINTS = [0.3 + 0.0j, 1j, -0.5 + 2j, 3 - 4j, 10 + 10j, 0.01 + 100j]
 
 
-def check_design(model_roots, filter_roots, alpha0):
-    g = design_observer(poly_from_roots(model_roots), filter_roots, alpha0)
-    n = len(model_roots)
+def check_design(companion_roots, filter_roots, alpha0):
+    g = design_observer(poly_from_roots(companion_roots), filter_roots, alpha0)
+    n = len(companion_roots)
     asked = np.sort_complex(np.concatenate([np.asarray(filter_roots, dtype=complex), [-alpha0]]))
     got = np.sort_complex(np.linalg.eigvals(g.A_o))
     np.testing.assert_allclose(got, asked, rtol=1e-6, atol=1e-6 * max(1.0, alpha0))
@@ -31,20 +31,20 @@ def check_design(model_roots, filter_roots, alpha0):
 
 
 def test_design_note_trial_values():
-    """DESIGN 7: A_s from (s+2)^2, N = s+20, alpha0 = 40 give L = (56, 572) and b0 = (1, 16)."""
+    """The earlier pendulum design: A_s from (s+2)^2, N = s+20, alpha0 = 40 give L = (56, 572) and b0 = (1, 16)."""
     g = check_design([-2, -2], [-20], 40)
     np.testing.assert_allclose(g.L, [56, 572])
     np.testing.assert_allclose(g.b0, [1, 16])
 
 
-@pytest.mark.parametrize("model,filt,alpha0", [
+@pytest.mark.parametrize("companion,filt,alpha0", [
     ([-1.0], [], 5.0),
     ([-0.5, -0.5, -0.5], [-15.0, -20.0], 40.0),
     ([-1.0, -2.0, -3.0, -4.0], [-5.0, -6.0 + 2j, -6.0 - 2j], 30.0),
 ])
-def test_orders_one_to_four(model, filt, alpha0):
-    g = check_design(model, filt, alpha0)
-    if len(model) == 1:
+def test_orders_one_to_four(companion, filt, alpha0):
+    g = check_design(companion, filt, alpha0)
+    if len(companion) == 1:
         assert g.A_N.shape == (0, 0)
         np.testing.assert_allclose(g.b0, [1.0])
 
@@ -60,8 +60,8 @@ def test_orders_one_to_four(model, filt, alpha0):
     )
 )
 def test_random_designs(params):
-    model, filt, alpha0 = params
-    check_design([-m for m in model], [-f - 0.37 * i for i, f in enumerate(filt)], alpha0)
+    companion, filt, alpha0 = params
+    check_design([-m for m in companion], [-f - 0.37 * i for i, f in enumerate(filt)], alpha0)
 
 
 def test_observer_from_poles():

@@ -1,6 +1,6 @@
 """Shared fixtures of the simulation tests: the pendulum benchmark and Certificate test doubles.
 
-``FakeCertificate`` follows the Certificate contract of /work/coord/CONTRACT.md exactly (the
+``FakeCertificate`` has what ``ncskit.verification.Certificate`` offers (the
 attributes and methods simulation consumes, plus JSON and digest), so the validation is tested
 independently of the verification layer; the real ``certify`` is exercised in
 test_validation.py as well.
@@ -28,7 +28,7 @@ class FakeCheck:
 
 @dataclass
 class FakeCertificate:
-    """Contract-shaped certificate; V = (xi - xi_hat)^T P (xi - xi_hat) with P = I."""
+    """A certificate of the Certificate's shape; V = (xi - xi_hat)^T P (xi - xi_hat) with P = I."""
 
     design_hash: str
     radii: dict

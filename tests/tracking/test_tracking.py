@@ -1,4 +1,4 @@
-"""Tracking variants (issue 7): the shipped variants beat what they replace, and the benchmark's margin search is right.
+"""Tracking variants: the shipped variants beat what they replace, and the benchmark's margin search is right.
 
 Short seeded runs only (a few seconds of simulated time each); no timing assertions.
 """
@@ -50,7 +50,7 @@ def test_held_innovation_beats_plain_rollout_on_a_short_run():
     oracle = _late_max(pendulum_design().with_(predictor={"kind": "true_model"}), 6.0, 3.0)
     assert fast < 0.6 * plain
     assert fast < 0.6 * oracle  # it rejects the disturbance the oracle does not model
-    assert plain < 1.5 * oracle  # the certified default is within issue 7's 1.5x of the oracle
+    assert plain < 1.5 * oracle  # the certified default is within 1.5x of the oracle
 
 
 def test_fast_design_is_not_covered_by_the_proof():
