@@ -98,8 +98,8 @@ def numpy_loop(design, t_final: float):
         gg = (c / (mc + mp)) / S
         return np.array([x[1], f + gg * u + d])
 
-    N = int(round(t_final / h))
-    t = np.arange(N) * h
+    t = design.timing.sample_times(t_final)
+    N = t.size
     R = design.reference.vector(t, n)
     D = design.scenario.disturbance_profile().samples(t)
     x = design.x0.copy()
@@ -212,7 +212,7 @@ def package_peer_loop(design, t_final: float):
     from ncskit.design.closed_loop import plant_step
     from ncskit.simulation.compiled import CompiledLoop
 
-    n, m, h = design.n, design.timing.m, design.timing.h
+    n, m = design.n, design.timing.m
     plant = design.plant
     lam, k_gain = 5.0, 5.0
     st = ca.SX.sym("st", n + n * m + m)  # x, sensor line of states [x_{k-1}..x_{k-m}], actuator line
@@ -228,11 +228,10 @@ def package_peer_loop(design, t_final: float):
     x_next = plant_step(design)(x, uline[m - 1], d)
     nxt = ca.vertcat(x_next, x, ca.reshape(xline[:, : m - 1], n * (m - 1), 1), u, uline[: m - 1])
     step = ca.Function("peer_step", [st, r, d], [nxt, x])
-    N = int(round(t_final / h))
     start = time.perf_counter()
     loop = CompiledLoop(design, step=step, key="jitcdde-peer")
     t_comp = time.perf_counter() - start
-    t = np.arange(N) * h
+    t = design.timing.sample_times(t_final)
     # the controller at t_k uses the reference at its own time t_k (as the DDE's kappa(., t - T) does
     # for the input that lands at t)
     Rall = design.reference.vector(t, n)
@@ -252,13 +251,13 @@ def compiled_mapaccum(design, t_final: float):
     from ncskit.design.closed_loop import initial_loop_state
     from ncskit.simulation.compiled import compile_function, rollout_function
 
-    h, n = design.timing.h, design.n
-    N = int(round(t_final / h))
+    n = design.n
+    t = design.timing.sample_times(t_final)
+    N = t.size
     per_call = 2000 if N % 2000 == 0 else N
     start = time.perf_counter()
     fun = compile_function(rollout_function(design, per_call, with_states=False), design.hash)
     comp = time.perf_counter() - start
-    t = np.arange(N) * h
     R = design.reference.vector(t, n)
     D = design.scenario.disturbance_profile().samples(t)[None, :]
     best = np.inf

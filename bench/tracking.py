@@ -4,7 +4,7 @@ For each plant (``ncskit.design.BENCHMARK_DESIGNS``) and each delay T it prints 
 steady-state max and RMS of e = y - y_d(t - T), the ratio of max|e| to the true-model (oracle) predictor, the
 max observer error ||x(t-T) - xi_hat(t)|| and max |u|. Steady state is t >= t_final / 2 of the design's own
 scenario (the run the demo shows). The methods are the simulation layer's baselines
-(``ncskit.simulation.baselines.baselines()``) plus ``NN (shipped design)``: the design exactly as shipped, which is
+(``ncskit.simulation.baselines.baseline_variants()``) plus ``NN (shipped design)``: the design exactly as shipped, which is
 the NN method the machine-readable lines refer to.
 
 Empirical delay margin of a method: the largest T at which it stays bounded over a seeded Monte Carlo
@@ -187,7 +187,7 @@ def run(argv=None) -> dict:
             f"predictor {design.predictor.kind!r}, learn {design.adaptation.learn!r})")
         head = (f"{'T [ms]':>7s} {'method':26s} {'max|e|':>10s} {'RMS e':>10s} {'ratio':>8s} {'max obs':>10s} "
                 f"{'max|u|':>8s}")
-        log(f"steady state t >= t_final/2 of the design's scenario, e = y - y_d(t-T); ratio = max|e| / true model")
+        log("steady state t >= t_final/2 of the design's scenario, e = y - y_d(t-T); ratio = max|e| / true model")
         log(head)
         log("-" * len(head))
         for T in delays:

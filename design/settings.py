@@ -192,6 +192,26 @@ class TimingSettings(_Settings):
         """Delay in samples, T = m h."""
         return int(round(self.T / self.h))
 
+    def sample_times(self, t_final: float) -> np.ndarray:
+        """The sample times t_k = k h of a run of ``t_final`` seconds, N = round(t_final / h) of them.
+
+        Parameters
+        ----------
+        t_final : float
+            Horizon [s].
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (N,).
+
+        Examples
+        --------
+        >>> TimingSettings(h=0.5, T=0.0).sample_times(2.0).tolist()
+        [0.0, 0.5, 1.0, 1.5]
+        """
+        return np.arange(int(round(t_final / self.h))) * self.h
+
 
 @dataclass(frozen=True)
 class CompanionSettings(_Settings):

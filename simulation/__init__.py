@@ -6,12 +6,73 @@ One concept per module:
   zero-order hold), ``tracking_metrics``;
 - ``compiled``: the same loop as gcc-compiled C (CasADi-generated loop step driven by a C loop,
   cached by design hash);
-- ``scenario``: seeded scenarios and disturbance profiles (sine, step, band-limited random);
+- ``scenario``: seeded scenarios built from a design's ``[scenario]`` (``Scenario``, ``named_scenario``);
 - ``baselines``: every baseline of one design on one scenario (the delay-free ideal and the
   registered baseline predictor kinds);
 - ``crosscheck``: CVODES (``casadi.integrator``) against the RK4-stepped plant;
 - ``monte_carlo``: runs over initial states and disturbances via CasADi ``map`` with threads;
 - ``validation``: a Certificate's radii and Lyapunov decay checked on trajectories;
 - ``report``: ``validation_step(design)``, the validation as one call (demo and CLI);
-- ``plots``: PNG/PDF figures.
+- ``plots``: PNG/PDF figures (matplotlib is loaded when a plot function is first used).
+
+The functions ``monte_carlo.monte_carlo`` and ``crosscheck.crosscheck`` are reached through their
+modules: a package attribute of the same name would hide the module.
 """
+from .baselines import BaselineRun, baseline_design, baseline_labels, baseline_table, baseline_variants, run_baselines
+from .crosscheck import CrossCheck, cvodes_plant_step
+from .monte_carlo import MonteCarloRadius, MonteCarloResult, validate_monte_carlo
+from .networked import BACKENDS, Trajectory, error_norms, simulate, simulate_scenario, tracking_metrics
+from .report import ValidationStep, validation_step
+from .scenario import SCENARIO_NAMES, Scenario, named_scenario, sample_initial_states, scenario_from_design
+from .validation import RADII, LyapunovCheck, RadiusCheck, Validation, check_lyapunov, check_radius, validate
+
+_PLOTS = ("plot_run", "plot_comparison", "plot_mc_envelope")
+
+__all__ = [
+    # one run
+    "simulate",
+    "simulate_scenario",
+    "Trajectory",
+    "tracking_metrics",
+    "error_norms",
+    "BACKENDS",
+    # scenarios
+    "Scenario",
+    "scenario_from_design",
+    "named_scenario",
+    "sample_initial_states",
+    "SCENARIO_NAMES",
+    # baselines
+    "baseline_variants",
+    "baseline_labels",
+    "baseline_design",
+    "run_baselines",
+    "BaselineRun",
+    "baseline_table",
+    # ensembles and the continuous-time cross-check
+    "MonteCarloResult",
+    "validate_monte_carlo",
+    "MonteCarloRadius",
+    "CrossCheck",
+    "cvodes_plant_step",
+    # validation of a certificate
+    "validate",
+    "Validation",
+    "RadiusCheck",
+    "LyapunovCheck",
+    "check_radius",
+    "check_lyapunov",
+    "RADII",
+    "validation_step",
+    "ValidationStep",
+    # figures
+    *_PLOTS,
+]
+
+
+def __getattr__(name):
+    if name in _PLOTS:
+        from . import plots
+
+        return getattr(plots, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

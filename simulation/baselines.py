@@ -1,6 +1,6 @@
 """Every baseline of one design on one scenario, in one run.
 
-Each baseline is the design with one setting changed (``baselines()``); everything else (plant,
+Each baseline is the design with one setting changed (``baseline_variants()``); everything else (plant,
 gains, adaptation, reference, initial states, disturbance samples) is identical:
 
 - ``delay-free ideal``: ``timing.T = 0`` (m = 0), same controller and predictor kind;
@@ -13,21 +13,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ncskit.design.predictors import predictor_kinds
 
 from .networked import simulate_scenario, tracking_metrics
 from .scenario import Scenario, scenario_from_design
 
-__all__ = ["IDEAL", "baselines", "baseline_labels", "baseline_design", "BaselineRun", "run_baselines",
+__all__ = ["IDEAL", "baseline_variants", "baseline_labels", "baseline_design", "BaselineRun", "run_baselines",
            "baseline_table"]
 
 IDEAL = "delay-free ideal"
 """The label of the baseline without delay (T = 0)."""
 
 
-def baselines() -> tuple[tuple[str, dict], ...]:
+def baseline_variants() -> tuple[tuple[str, dict], ...]:
     """Every baseline as (label, change to the design): the delay-free ideal, then the registered baseline kinds.
 
     Returns
@@ -37,9 +35,9 @@ def baselines() -> tuple[tuple[str, dict], ...]:
 
     Examples
     --------
-    >>> baselines()[0]
+    >>> baseline_variants()[0]
     ('delay-free ideal', {'timing': {'T': 0.0}})
-    >>> baselines()[1]
+    >>> baseline_variants()[1]
     ('NN rollout', {'predictor': {'kind': 'rollout'}})
     """
     kinds = tuple((k.label, {"predictor": {"kind": k.name}}) for k in predictor_kinds() if k.baseline)
@@ -47,7 +45,7 @@ def baselines() -> tuple[tuple[str, dict], ...]:
 
 
 def baseline_labels() -> list[str]:
-    """The labels of ``baselines()``, in table order.
+    """The labels of ``baseline_variants()``, in table order.
 
     Returns
     -------
@@ -58,7 +56,7 @@ def baseline_labels() -> list[str]:
     >>> baseline_labels()[-1]
     'true model'
     """
-    return [label for label, _ in baselines()]
+    return [label for label, _ in baseline_variants()]
 
 
 def baseline_design(design, label: str):
@@ -81,7 +79,7 @@ def baseline_design(design, label: str):
     >>> baseline_design(pendulum_design(), "classic Smith").predictor.kind
     'smith'
     """
-    for name, change in baselines():
+    for name, change in baseline_variants():
         if name == label:
             return design.with_(**change)
     raise ValueError(f"baseline {label!r}: must be one of {baseline_labels()}")
@@ -89,7 +87,28 @@ def baseline_design(design, label: str):
 
 @dataclass(frozen=True)
 class BaselineRun:
-    """The trajectories of every baseline on one scenario, and steady-state metrics."""
+    """The trajectories of every baseline on one scenario, and steady-state metrics (``run_baselines``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario every baseline ran.
+    trajectories : dict
+        Label -> Trajectory.
+    metrics : dict
+        Label -> ``tracking_metrics`` of the run.
+    after : float
+        Start of the steady-state window of the metrics [s].
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.scenario import named_scenario
+    >>> d = pendulum_design()
+    >>> run = run_baselines(d, named_scenario(d, t_final=0.2), labels=["NN rollout", "no compensation"])
+    >>> sorted(run.ordered())
+    ['NN rollout', 'no compensation']
+    """
 
     scenario: Scenario
     trajectories: dict  # label -> Trajectory
@@ -97,7 +116,17 @@ class BaselineRun:
     after: float
 
     def ordered(self, key: str = "rms_tracking") -> list:
-        """Labels sorted by ``key`` (best first; diverged runs have inf)."""
+        """Labels sorted by a metric, best first (diverged runs have inf).
+
+        Parameters
+        ----------
+        key : str
+            A ``tracking_metrics`` name.
+
+        Returns
+        -------
+        list of str
+        """
         return sorted(self.metrics, key=lambda lab: self.metrics[lab][key])
 
 
@@ -115,8 +144,20 @@ def run_baselines(design, scenario: Scenario | None = None, after: float | None 
     labels : sequence of str, optional
         Subset of ``baseline_labels()``.
     backend : {"vm", "compiled"}
+        As in ``simulate``.
     progress : bool
         Show a tqdm bar (on stderr).
+
+    Returns
+    -------
+    BaselineRun
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> run = run_baselines(pendulum_design().with_(scenario={"t_final": 0.2}), labels=["delay-free ideal"])
+    >>> run.trajectories["delay-free ideal"].m
+    0
     """
     scenario = scenario_from_design(design) if scenario is None else scenario
     after = scenario.t_final / 2 if after is None else float(after)
@@ -137,7 +178,23 @@ def run_baselines(design, scenario: Scenario | None = None, after: float | None 
 
 
 def baseline_table(run: BaselineRun) -> str:
-    """A fixed-width text table of the metrics (one row per baseline)."""
+    """A fixed-width text table of the metrics (one row per baseline).
+
+    Parameters
+    ----------
+    run : BaselineRun
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> run = run_baselines(pendulum_design().with_(scenario={"t_final": 0.2}), labels=["NN rollout"])
+    >>> baseline_table(run).splitlines()[1].split()[:2]
+    ['baseline', 'max|e|']
+    """
     head = (f"{'baseline':26s} {'max|e|':>10s} {'RMS e':>10s} {'max||x-xd||':>12s} {'max obs':>10s} "
             f"{'max pred':>10s} {'max|u|':>8s}")
     lines = [f"steady state t >= {run.after:g} s, e = y - y_d(t-T); scenario {run.scenario.name!r}", head,

@@ -30,7 +30,26 @@ TOLERANCE = 1e-6
 
 
 def cvodes_plant_step(design, tol: float = 1e-12) -> ca.Function:
-    """``(x, u, d) -> x(t + h)`` by CVODES with u, d held over the period."""
+    """The plant over one period by CVODES, with u and d held.
+
+    Parameters
+    ----------
+    design : Design
+    tol : float
+        Absolute and relative tolerance.
+
+    Returns
+    -------
+    casadi.Function
+        The integrator ``(x0, p = [u, d]) -> xf = x(t + h)``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> step = cvodes_plant_step(pendulum_design())
+    >>> float(step(x0=[0.0, 0.0], p=[0.0, 0.0])["xf"][0])
+    0.0
+    """
     plant = design.plant
     x = ca.SX.sym("x", design.n)
     p = ca.SX.sym("p", 2)
@@ -41,7 +60,33 @@ def cvodes_plant_step(design, tol: float = 1e-12) -> ca.Function:
 
 @dataclass(frozen=True)
 class CrossCheck:
-    """Result of the cross-check: max state differences, RK4 (package) vs CVODES."""
+    """Result of the cross-check: max state differences, RK4 (package) vs CVODES.
+
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times.
+    x_rk4 : (N, n) array
+        The package's states.
+    x_cvodes_one_step : (N, n) array
+        CVODES from every package state over one period.
+    one_step_error : float
+        max ||x_rk4 - x_cvodes_one_step||.
+    x_cvodes_closed_loop : (N, n) array or None
+        The loop re-run with CVODES as the plant.
+    closed_loop_error : float or None
+        Its largest difference from x_rk4.
+    tolerance : float
+        The acceptance level.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.networked import simulate
+    >>> d = pendulum_design()
+    >>> crosscheck(d, simulate(d, t_final=0.05), closed_loop=False).passed
+    True
+    """
 
     t: np.ndarray
     x_rk4: np.ndarray
@@ -53,10 +98,17 @@ class CrossCheck:
 
     @property
     def passed(self) -> bool:
+        """Every error finite and below the tolerance."""
         errs = [self.one_step_error] + ([self.closed_loop_error] if self.closed_loop_error is not None else [])
         return bool(all(np.isfinite(e) and e < self.tolerance for e in errs))
 
     def summary(self) -> str:
+        """One line with the errors and the verdict.
+
+        Returns
+        -------
+        str
+        """
         cl = "" if self.closed_loop_error is None else f", closed loop {self.closed_loop_error:.3g}"
         verdict = "agrees" if self.passed else "DISAGREES"
         return (f"CVODES cross-check over {self.t[-1] + self.t[1] - self.t[0]:g} s: max ||x_rk4 - x_cvodes|| "
@@ -93,6 +145,25 @@ def traj_reference(design, traj) -> np.ndarray:
     ``Trajectory`` stores x_d(t - T) for the n state rows; the controller also needs y_d^(n).
     The reference is a sinusoid (``ReferenceSettings``), so it is rebuilt from the design unless
     the run's stored rows differ from it, in which case ``ValueError`` is raised.
+
+    Parameters
+    ----------
+    design : Design
+        The design whose reference the run used.
+    traj : Trajectory
+        The run.
+
+    Returns
+    -------
+    (n+1, N) array
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.networked import simulate
+    >>> d = pendulum_design()
+    >>> traj_reference(d, simulate(d, t_final=0.01)).shape
+    (3, 10)
     """
     n, T = design.n, design.timing.T
     R = design.reference.vector(traj.t, n)
@@ -111,12 +182,26 @@ def crosscheck(design, traj, closed_loop: bool = True, tol: float = 1e-12, refer
     design : Design
         The design that produced ``traj``.
     traj : Trajectory
+        A run of ``design``.
     closed_loop : bool
         Also re-run the loop with CVODES as the plant (a Python loop; use short horizons).
     tol : float
         CVODES absolute and relative tolerance.
     reference : ReferenceSettings, optional
         The reference of the run, when it was not the design's.
+
+    Returns
+    -------
+    CrossCheck
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.networked import simulate
+    >>> d = pendulum_design()
+    >>> check = crosscheck(d, simulate(d, t_final=0.02))
+    >>> bool(check.closed_loop_error < check.tolerance)
+    True
     """
     if traj.design_hash != design.hash:
         raise ValueError("crosscheck: the trajectory was produced by another design (hash differs)")

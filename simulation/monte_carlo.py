@@ -40,6 +40,40 @@ class MonteCarloResult:
     ``t[w]`` is the start time of window w (``stride`` samples). ``envelopes[name][r, w]`` is the
     maximum of error ``name`` (observer, prediction, tracking) of run r over window w (NaN where
     the error is undefined, inf once the run diverged).
+
+    Parameters
+    ----------
+    design_hash : str
+        ``Design.hash`` of the simulated design.
+    t : (W,) array
+        Start time of every window.
+    stride : int
+        Window length in samples.
+    h : float
+        Sampling period.
+    x0 : (runs, n) array
+        Initial plant state of every run.
+    seeds : (runs,) array
+        Disturbance seed of every run.
+    envelopes : dict
+        Error name -> (runs, W) window maxima.
+    diverged : (runs,) bool array
+        Runs whose state went non-finite.
+    wall_time : float
+        Seconds the simulation took.
+    threads : int
+        Threads of the map.
+    backend : str
+        ``"compiled"`` or ``"vm"``.
+    disturbance : dict
+        The profile (``Disturbance.to_dict``).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> mc = monte_carlo(pendulum_design(), 2, t_final=0.1, backend="vm", progress=False)
+    >>> mc.runs, mc.envelope("tracking").shape
+    (2, (10,))
     """
 
     design_hash: str
@@ -57,10 +91,22 @@ class MonteCarloResult:
 
     @property
     def runs(self) -> int:
+        """Number of runs."""
         return int(self.x0.shape[0])
 
     def envelope(self, name: str) -> np.ndarray:
-        """max over runs of the window maxima (the ensemble envelope of error ``name``)."""
+        """The ensemble envelope of one error: the maximum over runs of the window maxima.
+
+        Parameters
+        ----------
+        name : str
+            ``"observer"``, ``"prediction"`` or ``"tracking"``.
+
+        Returns
+        -------
+        (W,) array
+            NaN where no run defines the error.
+        """
         env = self.envelopes[name]
         out = np.full(env.shape[1], np.nan)
         ok = ~np.all(np.isnan(env), axis=0)
@@ -87,6 +133,7 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     ----------
     design : Design
     runs : int
+        Number of runs (>= 1).
     t_final : float, optional
         Horizon (default ``design.scenario.t_final``).
     seed : int
@@ -107,11 +154,23 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     progress : bool
         tqdm bar on stderr.
     backend : {"compiled", "vm"}
+        Compiled C loop, or the mapaccum on CasADi's VM.
     processes : int
         Forked worker processes, each simulating a contiguous block of runs with its own thread map.
         They also parallelise the numpy post-processing (envelopes, disturbance draws), which the
         thread map leaves serial. Every run keeps its initial state and seed: the result is the same
         for any number of processes and threads.
+
+    Returns
+    -------
+    MonteCarloResult
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> mc = monte_carlo(pendulum_design(), 3, t_final=0.2, seed=5, backend="vm", progress=False)
+    >>> mc.x0.shape, bool(mc.diverged.any())
+    ((3, 2), False)
     """
     if int(runs) != runs or runs < 1:
         raise ValueError(f"runs = {runs!r}: need an integer >= 1")
@@ -123,8 +182,8 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     runs = int(runs)
     h, T, n, m = design.timing.h, design.timing.T, design.n, design.timing.m
     t_final = design.scenario.t_final if t_final is None else float(t_final)
-    N = int(round(t_final / h))
-    t = np.arange(N) * h
+    t = design.timing.sample_times(t_final)
+    N = t.size
     disturbance = Disturbance("random", design.plant.b_d, 5.0) if disturbance is None else disturbance
     if disturbance.amplitude > design.plant.b_d * (1 + 1e-12):
         raise ValueError(f"monte_carlo: disturbance amplitude {disturbance.amplitude:g} exceeds b_d = {design.plant.b_d:g}")
@@ -182,7 +241,7 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
     design, N, per_call, total, stride, W, m = job.design, job.N, job.per_call, job.total, job.stride, job.W, job.m
     R, xd, disturbance, threads, batch = job.R, job.xd, job.disturbance, job.threads, job.batch
     n = design.n
-    t = np.arange(N) * design.timing.h
+    t = design.timing.sample_times(N * design.timing.h)
     lay = diag_layout(n)
     # the diagnostics' x, xi_hat and x_p, gathered in one copy per chunk
     fields = np.concatenate([np.arange(lay.size)[lay.slice(name)] for name in ("x", "xi_hat", "x_p")])
@@ -295,7 +354,30 @@ def _window_max(e: np.ndarray, stride: int, W: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MonteCarloRadius:
-    """One certified radius over the ensemble."""
+    """One certified radius over the ensemble (``validate_monte_carlo``).
+
+    Parameters
+    ----------
+    name : str
+        The radius (``"observer"``, ``"prediction"``, ``"tracking"``).
+    radius : float
+        Its certified value (may be inf).
+    runs : int
+        Runs checked.
+    runs_violating : int
+        Runs that never entered the ball or left it again.
+    worst_entry_time : float or None
+        The latest entry time over the runs (None: some run never entered).
+    worst_ultimate_bound : float
+        The largest empirical ultimate bound over the runs.
+    conservatism : float
+        radius / worst_ultimate_bound.
+
+    Examples
+    --------
+    >>> MonteCarloRadius("tracking", 0.4, 10, 0, 1.5, 0.01, 40.0).line().split(",")[0]
+    'tracking   radius 0.4'
+    """
 
     name: str
     radius: float
@@ -306,6 +388,12 @@ class MonteCarloRadius:
     conservatism: float
 
     def line(self) -> str:
+        """One line with the figures and the verdict.
+
+        Returns
+        -------
+        str
+        """
         ratio = "n/a (radius inf)" if not math.isfinite(self.radius) else f"{self.conservatism:.4g}"
         entry = "never (some run)" if self.worst_entry_time is None else f"{self.worst_entry_time:.4g} s"
         verdict = ("vacuous" if not math.isfinite(self.radius) else
@@ -315,6 +403,12 @@ class MonteCarloRadius:
                 f"{entry}: {verdict}")
 
     def to_dict(self) -> dict:
+        """The fields by name.
+
+        Returns
+        -------
+        dict
+        """
         return dict(self.__dict__)
 
 
@@ -323,6 +417,29 @@ def validate_monte_carlo(mc: MonteCarloResult, certificate, t_ultimate: float | 
 
     Uses the windowed envelopes (entry times at window resolution ``stride * h``). The empirical
     ultimate bound is taken over windows starting at ``t_ultimate`` (default half the horizon).
+
+    Parameters
+    ----------
+    mc : MonteCarloResult
+    certificate : Certificate
+        Anything with ``design_hash`` and ``radii`` (the same design as ``mc``).
+    t_ultimate : float, optional
+        Start of the windows of the empirical ultimate bound.
+
+    Returns
+    -------
+    dict
+        Radius name -> MonteCarloRadius.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> mc = monte_carlo(d, 2, t_final=0.2, backend="vm", progress=False)
+    >>> cert = SimpleNamespace(design_hash=d.hash, radii={"observer": 1.0, "prediction": 1.0, "tracking": 1.0})
+    >>> validate_monte_carlo(mc, cert)["tracking"].runs_violating
+    0
     """
     if certificate.design_hash != mc.design_hash:
         raise ValueError("validate_monte_carlo: certificate is for another design (hash differs)")

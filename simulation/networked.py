@@ -32,6 +32,40 @@ class Trajectory:
     diverged (a NaN or inf state) it is inf, never NaN, so that no check mistakes it for undefined.
     ``ctrl`` (only with ``return_states=True``) holds the controller state before step k,
     one row per sample (``design.controller_layout``).
+
+    Parameters
+    ----------
+    design_hash : str
+        ``Design.hash`` of the simulated design.
+    kind : str
+        Its predictor kind.
+    t : (N,) array
+        Sample times k h.
+    x, xi_hat, x_p : (N, n) arrays
+        Plant state, observer estimate of x(t - T) and prediction of x(t + T).
+    u, u_applied : (N,) arrays
+        Control computed at t_k and the input the plant receives (u delayed by T).
+    y_m, y_tilde : (N,) arrays
+        Measurement the controller sees (y delayed by T) and the innovation.
+    W_norm : (N,) array
+        ||W_hat||.
+    x_delayed_ref : (N, n) array
+        x_d(t - T).
+    disturbance : (N,) array
+        The samples d_k.
+    m : int
+        Delay in samples.
+    wall_time : float
+        Seconds the run took (building the loop excluded).
+    ctrl : (N, size) array, optional
+        Controller states before each step.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> traj = simulate(pendulum_design(), t_final=0.1)
+    >>> traj.x.shape, traj.m, bool(np.isnan(traj.observer_error[0]))
+    ((100, 2), 50, True)
     """
 
     design_hash: str
@@ -53,14 +87,17 @@ class Trajectory:
 
     @property
     def tracking_error(self) -> np.ndarray:
+        """y - y_d(t - T)."""
         return self.x[:, 0] - self.x_delayed_ref[:, 0]
 
     @property
     def tracking_norm(self) -> np.ndarray:
+        """||x(t) - x_d(t - T)|| (inf once diverged)."""
         return error_norms(self.x - self.x_delayed_ref)
 
     @property
     def observer_error(self) -> np.ndarray:
+        """||x(t_k - T) - xi_hat_k||, NaN for the first m samples."""
         m, N = self.m, self.t.size
         out = np.full(N, np.nan)
         out[m:] = error_norms(self.x[: N - m] - self.xi_hat[m:])
@@ -68,6 +105,7 @@ class Trajectory:
 
     @property
     def prediction_error(self) -> np.ndarray:
+        """||x(t_k + T) - x_p(t_k)||, NaN for the last m samples."""
         m, N = self.m, self.t.size
         out = np.full(N, np.nan)
         out[: N - m] = error_norms(self.x[m:] - self.x_p[: N - m])
@@ -81,7 +119,23 @@ class Trajectory:
 
 
 def error_norms(diff: np.ndarray) -> np.ndarray:
-    """Euclidean norms over the last axis; a non-finite one (a diverged run) is inf, never NaN."""
+    """Euclidean norms over the last axis; a non-finite one (a diverged run) is inf, never NaN.
+
+    Parameters
+    ----------
+    diff : array_like
+        Error vectors along the last axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        One norm per vector.
+
+    Examples
+    --------
+    >>> error_norms(np.array([[3.0, 4.0], [np.nan, 0.0]])).tolist()
+    [5.0, inf]
+    """
     e = np.sqrt(np.einsum("...i,...i->...", diff, diff))
     return np.where(np.isfinite(e), e, np.inf)
 
@@ -116,13 +170,24 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         evaluate a certificate's Lyapunov function.
     backend : {"vm", "compiled"}
         CasADi virtual machine, or the same graph compiled to C (``simulation.compiled``).
+
+    Returns
+    -------
+    Trajectory
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> traj = simulate(pendulum_design().with_(predictor={"kind": "true_model"}), t_final=0.5)
+    >>> bool(np.all(np.isfinite(traj.x))), traj.kind
+    (True, 'true_model')
     """
-    h, T, n = design.timing.h, design.timing.T, design.n
+    T, n = design.timing.T, design.n
     t_final = design.scenario.t_final if t_final is None else float(t_final)
     if not np.isfinite(t_final) or t_final <= 0:
         raise ValueError(f"t_final = {t_final!r}: must be a positive finite time")
-    N = int(round(t_final / h))
-    t = np.arange(N) * h
+    t = design.timing.sample_times(t_final)
+    N = t.size
     reference = design.reference if reference is None else reference
     R = reference.vector(t, n)
     if disturbance is None:
@@ -166,7 +231,30 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
 
 
 def simulate_scenario(design, scenario, *, return_states: bool = False, backend: str = "vm") -> Trajectory:
-    """``simulate`` on a ``simulation.scenario.Scenario`` (checked against the design first)."""
+    """``simulate`` on a ``simulation.scenario.Scenario`` (checked against the design first).
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario
+        Horizon, initial states, reference and disturbance of the run.
+    return_states : bool
+        Keep the controller states (``Trajectory.ctrl``).
+    backend : {"vm", "compiled"}
+        As in ``simulate``.
+
+    Returns
+    -------
+    Trajectory
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.scenario import named_scenario
+    >>> d = pendulum_design()
+    >>> float(simulate_scenario(d, named_scenario(d, "step", t_final=0.2)).disturbance.max()) == d.plant.b_d
+    True
+    """
     scenario.check(design)
     return simulate(design, scenario.t_final, np.array(scenario.x0), np.array(scenario.xhat0),
                     scenario.disturbance_samples(design), reference=scenario.reference,
@@ -180,6 +268,24 @@ def tracking_metrics(traj: Trajectory, after: float = 10.0) -> dict:
     ||x - x_d(t - T)||, ``max_observer`` and ``max_prediction`` (over the samples where they are
     defined), ``max_u`` over the whole run, and the run's ``wall_time``. A run whose state went
     non-finite reports inf for every error (and for max_u if u did).
+
+    Parameters
+    ----------
+    traj : Trajectory
+    after : float
+        Start of the steady-state window [s].
+
+    Returns
+    -------
+    dict
+        Name -> float.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> m = tracking_metrics(simulate(pendulum_design(), t_final=1.0), after=0.5)
+    >>> sorted(m)[:3]
+    ['max_observer', 'max_prediction', 'max_tracking']
     """
     mask = traj.t >= after
     if not np.any(mask):

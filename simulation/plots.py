@@ -15,7 +15,31 @@ __all__ = ["plot_comparison", "plot_run", "plot_mc_envelope"]
 def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",)) -> list:
     """Output vs y_d(t-T), tracking error, observer error and u for several runs of one scenario.
 
-    ``trajectories`` maps a label to a ``Trajectory``; ``out`` is an ``OutputDir``.
+    Parameters
+    ----------
+    trajectories : dict
+        Label -> Trajectory.
+    out : OutputDir
+        Where to write (``ncskit.output_dir.OutputDir``: refuses files it did not write).
+    stem : str
+        File name stem.
+    formats : sequence of str
+        One file per format (``"png"``, ``"pdf"``).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.output_dir import OutputDir
+    >>> from ncskit.simulation.networked import simulate
+    >>> out = OutputDir(tempfile.mkdtemp())
+    >>> [p.name for p in plot_comparison({"NN": simulate(pendulum_design(), t_final=0.2)}, out)]
+    ['demo.png']
     """
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     first = next(iter(trajectories.values()))
@@ -54,11 +78,28 @@ def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf
     ----------
     traj : Trajectory
     out : OutputDir
+        Where to write.
     stem : str
         File name stem; one file per format.
     validation : Validation, optional
         Adds the certified radii and the Lyapunov panel (V(t) against the comparison bound,
         violations marked in red).
+    formats : sequence of str
+        The formats written.
+
+    Returns
+    -------
+    list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.output_dir import OutputDir
+    >>> from ncskit.simulation.networked import simulate
+    >>> written = plot_run(simulate(pendulum_design(), t_final=0.2), OutputDir(tempfile.mkdtemp()))
+    >>> sorted(p.suffix for p in written)
+    ['.pdf', '.png']
     """
     fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
     axes[0].plot(traj.t, traj.x_delayed_ref[:, 0], "k--", lw=1.2, label="$y_d(t-T)$")
@@ -110,8 +151,32 @@ def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf
 def plot_mc_envelope(mc, out, radii=None, stem: str = "mc_envelope", formats=("png", "pdf")) -> list:
     """Monte Carlo envelopes (max and median over runs) of the three errors against the certified tube.
 
-    ``radii`` maps observer/prediction/tracking to the certified radius (the tube half-width in
-    error coordinates); inf or missing radii are not drawn.
+    Parameters
+    ----------
+    mc : MonteCarloResult
+    out : OutputDir
+        Where to write.
+    radii : dict, optional
+        Observer/prediction/tracking -> the certified radius (the tube half-width in error
+        coordinates); inf or missing radii are not drawn.
+    stem : str
+        File name stem.
+    formats : sequence of str
+        The formats written.
+
+    Returns
+    -------
+    list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.output_dir import OutputDir
+    >>> from ncskit.simulation.monte_carlo import monte_carlo
+    >>> mc = monte_carlo(pendulum_design(), 2, t_final=0.2, backend="vm", progress=False)
+    >>> len(plot_mc_envelope(mc, OutputDir(tempfile.mkdtemp()), {"tracking": 0.4}))
+    2
     """
     fig, axes = plt.subplots(len(RADII), 1, figsize=(9, 9), sharex=True)
     for ax, name in zip(axes, RADII):

@@ -16,7 +16,25 @@ __all__ = ["ValidationStep", "validation_step", "get_certificate"]
 
 
 def get_certificate(design, certificate=None):
-    """``(certificate, note)``: the given one, else ``certify(design)``."""
+    """The certificate to validate: the given one, else ``certify(design)``.
+
+    Parameters
+    ----------
+    design : Design
+    certificate : Certificate, optional
+        Used as it is when given.
+
+    Returns
+    -------
+    (Certificate, str)
+        The certificate and a note on where it came from.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> get_certificate(pendulum_design(), "given")
+    ('given', 'certificate given')
+    """
     if certificate is not None:
         return certificate, "certificate given"
     from ncskit.verification import certify  # on use: the verification layer loads cvxpy
@@ -26,7 +44,31 @@ def get_certificate(design, certificate=None):
 
 @dataclass(frozen=True)
 class ValidationStep:
-    """A run of the design's own scenario, the certificate used and the validation result."""
+    """A run of the design's own scenario, the certificate used and the validation result.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The run (with controller states).
+    certificate : Certificate
+        The certificate validated.
+    validation : Validation
+        Its radii and Lyapunov decay checked on the run.
+    note : str
+        Where the certificate came from.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> cert = SimpleNamespace(design_hash=d.hash, passed=True, alpha=1.0, beta=1.0,
+    ...                        radii={"observer": 1.0, "prediction": 1.0, "tracking": 1.0},
+    ...                        lyapunov=lambda xi, ctrl: [0.0] * len(xi))
+    >>> step = validation_step(d, cert, t_final=0.2)
+    >>> step.lines()[0].startswith("[certificate passed] observer")
+    True
+    """
 
     trajectory: Trajectory
     certificate: object
@@ -34,7 +76,12 @@ class ValidationStep:
     note: str
 
     def lines(self) -> list:
-        """One line per certified radius (each containing "conservatism"), then the Lyapunov line."""
+        """One line per certified radius (each containing "conservatism"), then the Lyapunov line.
+
+        Returns
+        -------
+        list of str
+        """
         head = "certificate passed" if self.validation.certificate_passed else "certificate did NOT pass all checks"
         return [f"[{head}] " + line if i == 0 else line for i, line in enumerate(self.validation.lines())]
 
@@ -53,6 +100,18 @@ def validation_step(design, certificate=None, scenario: Scenario | None = None, 
     t_final : float, optional
         Horizon override for the default scenario.
     backend : {"vm", "compiled"}
+        As in ``simulate``.
+
+    Returns
+    -------
+    ValidationStep
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> step = validation_step(pendulum_design(), t_final=1.0)  # doctest: +SKIP
+    >>> step.validation.violated  # doctest: +SKIP
+    False
     """
     scenario = scenario_from_design(design, t_final) if scenario is None else scenario
     traj = simulate_scenario(design, scenario, return_states=True, backend=backend)

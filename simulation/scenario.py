@@ -32,6 +32,7 @@ class Scenario:
     Parameters
     ----------
     name : str
+        Shown in tables and summaries.
     t_final : float
         Horizon in seconds (N = round(t_final / h) samples).
     x0, xhat0 : tuple of float
@@ -43,6 +44,13 @@ class Scenario:
         Seed of every random draw of this scenario.
     allow_exceeding_bd : bool
         Permit ``disturbance.amplitude > b_d`` (outside the certified assumptions).
+
+    Examples
+    --------
+    >>> from ncskit.design import ReferenceSettings
+    >>> sc = Scenario("test", 1.0, (0.0, 0.0), (0.0, 0.0), ReferenceSettings(0.1, 1.0), Disturbance("step", 0.1))
+    >>> sc.with_(seed=3).seed, sc.disturbance.kind
+    (3, 'step')
     """
 
     name: str
@@ -65,7 +73,18 @@ class Scenario:
             raise ValueError(f"scenario seed = {self.seed!r}: must be an integer >= 0")
 
     def check(self, design) -> None:
-        """Raise ``ValueError`` when the scenario does not fit ``design``."""
+        """Raise ``ValueError`` when the scenario does not fit ``design``.
+
+        Parameters
+        ----------
+        design : Design
+            Its order must match x0 and xhat0, and its bound b_d the disturbance's amplitude (unless
+            ``allow_exceeding_bd``).
+
+        Returns
+        -------
+        None
+        """
         n = design.n
         if len(self.x0) != n or len(self.xhat0) != n:
             raise ValueError(f"scenario {self.name!r}: x0/xhat0 need n = {n} values, got {len(self.x0)}/{len(self.xhat0)}")
@@ -75,23 +94,81 @@ class Scenario:
                              f"the design's bound b_d = {b_d:g} (set allow_exceeding_bd to run it anyway)")
 
     def times(self, design) -> np.ndarray:
-        N = int(round(self.t_final / design.timing.h))
-        return np.arange(N) * design.timing.h
+        """The sample times of a run of this scenario.
+
+        Parameters
+        ----------
+        design : Design
+            Its period h sets the samples.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``design.timing.sample_times(t_final)``.
+        """
+        return design.timing.sample_times(self.t_final)
 
     def disturbance_samples(self, design) -> np.ndarray:
+        """The disturbance at the sample times, drawn with the scenario's seed.
+
+        Parameters
+        ----------
+        design : Design
+            The design to run (its h gives the times, ``times``).
+
+        Returns
+        -------
+        numpy.ndarray
+            d_k, one per sample.
+        """
         return self.disturbance.samples(self.times(design), self.seed)
 
     def with_(self, **changes) -> "Scenario":
+        """A copy with some fields replaced (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field name -> new value.
+
+        Returns
+        -------
+        Scenario
+        """
         return replace(self, **changes)
 
     def to_dict(self) -> dict:
+        """The scenario by name, for summaries and JSON.
+
+        Returns
+        -------
+        dict
+        """
         return {"name": self.name, "t_final": self.t_final, "x0": list(self.x0), "xhat0": list(self.xhat0),
                 "reference": self.reference.to_dict(), "disturbance": self.disturbance.to_dict(),
                 "seed": int(self.seed)}
 
 
 def scenario_from_design(design, t_final: float | None = None) -> Scenario:
-    """The design's own ``[scenario]`` section as a ``Scenario`` (sine or no disturbance)."""
+    """The design's own ``[scenario]`` section as a ``Scenario`` (sine or no disturbance).
+
+    Parameters
+    ----------
+    design : Design
+    t_final : float, optional
+        Horizon override.
+
+    Returns
+    -------
+    Scenario
+        Named ``"default"``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> scenario_from_design(pendulum_design()).disturbance.to_dict()["omega"]
+    2.0
+    """
     sc = design.scenario
     return Scenario(
         name="default",
@@ -110,6 +187,26 @@ def named_scenario(design, name: str = "default", t_final: float | None = None, 
     ``default`` is the design's own scenario; ``sine`` is ``b_d sin(2 t)``; ``step`` switches
     ``b_d`` on at a quarter of the horizon; ``random`` is the band-limited multisine with cut-off
     5 rad/s and ``|d| <= b_d``; ``none`` has d = 0.
+
+    Parameters
+    ----------
+    design : Design
+    name : str
+        One of ``SCENARIO_NAMES``.
+    t_final : float, optional
+        Horizon override.
+    seed : int, optional
+        Seed override.
+
+    Returns
+    -------
+    Scenario
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> named_scenario(pendulum_design(), "random", seed=4).disturbance.kind
+    'random'
     """
     base = scenario_from_design(design, t_final)
     if seed is not None:
@@ -132,8 +229,30 @@ def sample_initial_states(design, count: int, radius: float | None = None, seed:
                           center=None) -> np.ndarray:
     """``count`` plant initial states, uniform in the ball ``||x0 - center|| <= radius``.
 
-    Defaults: ``center`` the design's x0, ``radius`` its ``scenario.initial_radius`` (the
-    certified initial set). Returns a (count, n) array, reproducible from ``seed``.
+    Parameters
+    ----------
+    design : Design
+    count : int
+        Number of states.
+    radius : float, optional
+        Ball radius (default ``scenario.initial_radius``, the certified initial set).
+    seed : int
+        Seed of the draws.
+    center : array_like, optional
+        Ball centre (default the design's x0).
+
+    Returns
+    -------
+    (count, n) array
+        Reproducible from ``seed``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> x0 = sample_initial_states(d, 100, seed=1)
+    >>> x0.shape, bool(np.all(np.linalg.norm(x0 - d.x0, axis=1) <= d.scenario.initial_radius))
+    ((100, 2), True)
     """
     n = design.n
     center = design.x0 if center is None else np.asarray(center, dtype=float)

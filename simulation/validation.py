@@ -38,12 +38,40 @@ __all__ = ["RADII", "RadiusCheck", "LyapunovCheck", "Validation", "check_radius"
            "validate", "error_signals", "comparison_bound"]
 
 RADII = ("observer", "prediction", "tracking")
+"""The certified radii checked on runs, in report order."""
 REL_TOL = 1e-9
 
 
 @dataclass(frozen=True)
 class RadiusCheck:
-    """One certified radius against one error signal (see the module docstring)."""
+    """One certified radius against one error signal (see the module docstring; made by ``check_radius``).
+
+    Parameters
+    ----------
+    name : str
+        The radius.
+    radius : float
+        Its certified value (may be inf).
+    entry_time : float or None
+        First time with e <= radius (None: never).
+    stays_inside : bool
+        e <= radius at every sample after the entry.
+    exit_time : float or None
+        First time after the entry with e > radius.
+    ultimate_bound : float
+        max e over the tail t >= t_ultimate.
+    conservatism : float
+        radius / ultimate_bound.
+    max_excess : float
+        The largest e - radius after the entry (or its distance when never entered).
+    t_ultimate : float
+        Start of the tail.
+
+    Examples
+    --------
+    >>> check_radius("observer", [0.0, 1.0, 2.0], [1.0, 0.1, 0.05], 0.2).status
+    'holds'
+    """
 
     name: str
     radius: float
@@ -57,14 +85,17 @@ class RadiusCheck:
 
     @property
     def certified(self) -> bool:
+        """The radius is finite (an infinite one claims nothing)."""
         return math.isfinite(self.radius)
 
     @property
     def violated(self) -> bool:
+        """A finite radius that the run never entered or left again."""
         return self.certified and (self.entry_time is None or not self.stays_inside)
 
     @property
     def status(self) -> str:
+        """The verdict in words."""
         if not self.certified:
             return "vacuous (radius inf)"
         if self.entry_time is None:
@@ -77,6 +108,12 @@ class RadiusCheck:
         return "holds"
 
     def line(self) -> str:
+        """One line with the figures and the verdict.
+
+        Returns
+        -------
+        str
+        """
         entry = "never" if self.entry_time is None else f"{self.entry_time:.4g} s"
         ratio = "n/a" if not self.certified else f"{self.conservatism:.4g}"
         return (f"{self.name:10s} radius {self.radius:.4g}, empirical ultimate bound {self.ultimate_bound:.4g} "
@@ -84,6 +121,12 @@ class RadiusCheck:
                 f"entry {entry}, stays inside: {'yes' if self.stays_inside else 'no'}: {self.status}")
 
     def to_dict(self) -> dict:
+        """The fields and the verdict by name, for JSON.
+
+        Returns
+        -------
+        dict
+        """
         return {"name": self.name, "radius": self.radius, "entry_time": self.entry_time,
                 "stays_inside": self.stays_inside, "exit_time": self.exit_time,
                 "ultimate_bound": self.ultimate_bound, "conservatism": self.conservatism,
@@ -93,7 +136,28 @@ class RadiusCheck:
 
 @dataclass(frozen=True)
 class LyapunovCheck:
-    """V(t) along one run against dV/dt <= -alpha V + beta."""
+    """V(t) along one run against dV/dt <= -alpha V + beta (made by ``check_lyapunov``).
+
+    Parameters
+    ----------
+    alpha, beta : float
+        The certified decay rate and offset.
+    t, V : arrays
+        Sample times and V at them.
+    bound : array
+        The comparison solution from the first sample.
+    step_violations, bound_violations : list of (float, float)
+        (time, excess) of every sample over the per-sample bound and over ``bound``.
+    applicable : bool
+        False when the check could not be made (``reason`` says why).
+    reason : str
+        Why it is not applicable.
+
+    Examples
+    --------
+    >>> check_lyapunov([0.0, 1.0], [1.0, 2.0], alpha=1.0, beta=0.0).violated
+    True
+    """
 
     alpha: float
     beta: float
@@ -107,9 +171,16 @@ class LyapunovCheck:
 
     @property
     def violated(self) -> bool:
+        """Some sample exceeds a bound."""
         return bool(self.step_violations or self.bound_violations)
 
     def line(self) -> str:
+        """One line: no violation, or how many, the first and the largest.
+
+        Returns
+        -------
+        str
+        """
         if not self.applicable:
             return f"lyapunov   not checked: {self.reason}"
         head = f"lyapunov   dV/dt <= -{self.alpha:.4g} V + {self.beta:.4g} over {self.t.size} samples: "
@@ -125,6 +196,12 @@ class LyapunovCheck:
         return head + "VIOLATED: " + "; ".join(parts)
 
     def to_dict(self) -> dict:
+        """The figures and the violations by name, for JSON.
+
+        Returns
+        -------
+        dict
+        """
         return {"alpha": self.alpha, "beta": self.beta, "applicable": self.applicable, "reason": self.reason,
                 "violated": self.violated, "n_step_violations": len(self.step_violations),
                 "n_bound_violations": len(self.bound_violations),
@@ -134,7 +211,25 @@ class LyapunovCheck:
 
 @dataclass(frozen=True)
 class Validation:
-    """Every radius check and the Lyapunov check of one run against one certificate."""
+    """Every radius check and the Lyapunov check of one run against one certificate (made by ``validate``).
+
+    Parameters
+    ----------
+    design_hash : str
+        The run's design.
+    certificate_passed : bool
+        Whether the certificate passed all its checks.
+    radii : dict
+        Radius name -> RadiusCheck.
+    lyapunov : LyapunovCheck or None
+        The decay check.
+
+    Examples
+    --------
+    >>> v = Validation("abc", True, {"observer": check_radius("observer", [0.0, 1.0], [0.5, 0.1], 0.2)}, None)
+    >>> v.violated, len(v.lines())
+    (False, 1)
+    """
 
     design_hash: str
     certificate_passed: bool
@@ -143,15 +238,28 @@ class Validation:
 
     @property
     def violated(self) -> bool:
+        """Some radius or the Lyapunov decay is violated."""
         return any(r.violated for r in self.radii.values()) or bool(self.lyapunov and self.lyapunov.violated)
 
     def lines(self) -> list:
+        """One line per radius, then the Lyapunov line.
+
+        Returns
+        -------
+        list of str
+        """
         out = [r.line() for r in self.radii.values()]
         if self.lyapunov is not None:
             out.append(self.lyapunov.line())
         return out
 
     def to_dict(self) -> dict:
+        """Everything by name, for JSON.
+
+        Returns
+        -------
+        dict
+        """
         return {"design_hash": self.design_hash, "certificate_passed": self.certificate_passed,
                 "violated": self.violated, "radii": {k: v.to_dict() for k, v in self.radii.items()},
                 "lyapunov": None if self.lyapunov is None else self.lyapunov.to_dict()}
@@ -163,6 +271,7 @@ def check_radius(name: str, t, e, radius: float, t_ultimate: float | None = None
     Parameters
     ----------
     name : str
+        The radius.
     t, e : 1-D arrays
         Sample times and error norms; NaN samples (undefined errors) are ignored, a non-finite
         error (a diverged run) counts as outside every ball.
@@ -170,6 +279,15 @@ def check_radius(name: str, t, e, radius: float, t_ultimate: float | None = None
         The certified radius (may be inf).
     t_ultimate : float, optional
         Start of the tail that defines the empirical ultimate bound (default: mid-run).
+
+    Returns
+    -------
+    RadiusCheck
+
+    Examples
+    --------
+    >>> check_radius("tracking", [0.0, 1.0, 2.0], [0.5, 0.1, 0.3], 0.2).exit_time
+    2.0
     """
     t = np.asarray(t, float)
     e = np.asarray(e, float)
@@ -206,7 +324,27 @@ def check_radius(name: str, t, e, radius: float, t_ultimate: float | None = None
 
 
 def comparison_bound(t, V0: float, alpha: float, beta: float) -> np.ndarray:
-    """Solution of dW/dt = -alpha W + beta, W(t[0]) = V0 (the bound V(t) <= W(t))."""
+    """Solution of dW/dt = -alpha W + beta, W(t[0]) = V0 (the bound V(t) <= W(t)).
+
+    Parameters
+    ----------
+    t : array_like
+        Times (the first is the start).
+    V0 : float
+        W at the first time.
+    alpha, beta : float
+        Decay rate and offset.
+
+    Returns
+    -------
+    numpy.ndarray
+        W at the times.
+
+    Examples
+    --------
+    >>> comparison_bound([0.0, 1.0], 2.0, 0.0, 0.5).tolist()
+    [2.0, 2.5]
+    """
     s = np.asarray(t, float) - float(np.asarray(t, float)[0])
     if alpha == 0:
         return V0 + beta * s
@@ -215,7 +353,26 @@ def comparison_bound(t, V0: float, alpha: float, beta: float) -> np.ndarray:
 
 
 def check_lyapunov(t, V, alpha: float, beta: float) -> LyapunovCheck:
-    """V samples against dV/dt <= -alpha V + beta (per sample and from the first sample)."""
+    """V samples against dV/dt <= -alpha V + beta (per sample and from the first sample).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times.
+    V : array_like
+        V at them.
+    alpha, beta : float
+        The certified decay rate and offset.
+
+    Returns
+    -------
+    LyapunovCheck
+
+    Examples
+    --------
+    >>> check_lyapunov([0.0, 1.0], [1.0, 0.3], alpha=1.0, beta=0.0).violated
+    False
+    """
     t = np.asarray(t, float)
     V = np.asarray(V, float)
     if not (math.isfinite(alpha) and math.isfinite(beta)):
@@ -241,7 +398,24 @@ def check_lyapunov(t, V, alpha: float, beta: float) -> LyapunovCheck:
 
 
 def error_signals(traj) -> dict:
-    """The three certified error norms of a ``Trajectory``: name -> (N,) array (NaN where undefined)."""
+    """The three certified error norms of a run.
+
+    Parameters
+    ----------
+    traj : Trajectory
+
+    Returns
+    -------
+    dict
+        Radius name (``RADII``) -> (N,) array, NaN where undefined.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.networked import simulate
+    >>> sorted(error_signals(simulate(pendulum_design(), t_final=0.1)))
+    ['observer', 'prediction', 'tracking']
+    """
     return {"observer": traj.observer_error, "prediction": traj.prediction_error, "tracking": traj.tracking_norm}
 
 
@@ -260,6 +434,21 @@ def validate(traj, certificate, t_ultimate: float | None = None, check_hash: boo
         Start of the tail for the empirical ultimate bounds.
     check_hash : bool
         Refuse (ValueError) a certificate for another design than the run's.
+
+    Returns
+    -------
+    Validation
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.networked import simulate
+    >>> d = pendulum_design()
+    >>> cert = SimpleNamespace(design_hash=d.hash, passed=True, alpha=1.0, beta=1.0, lyapunov=None,
+    ...                        radii={"observer": 1.0, "prediction": 1.0, "tracking": 1.0})
+    >>> validate(simulate(d, t_final=0.2), cert).lyapunov.applicable
+    False
     """
     if check_hash and certificate.design_hash != traj.design_hash:
         raise ValueError(f"validate: certificate is for design {certificate.design_hash[:12]}, the run is of design "

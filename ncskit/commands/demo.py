@@ -94,11 +94,11 @@ def _export(design, cert, out):
     build = subprocess.run(["make", "-s", "-C", str(result.directory), f"CC={cc}"], capture_output=True, text=True)
     if build.returncode != 0:
         raise ValueError(f"building the C export failed: {build.stderr.strip().splitlines()[-1]}")
-    N = int(round(2.0 / design.timing.h))
+    t = design.timing.sample_times(2.0)
+    N = t.size
     csv = subprocess.run([str(result.directory / "ncs_example"), str(N)], capture_output=True, text=True, check=True)
     c = np.genfromtxt(io.StringIO(csv.stdout), delimiter=",", names=True)
     n = design.n
-    t = np.arange(N) * design.timing.h
     # the C library's sin, as the exported loop computes its inputs: Python then reproduces it bit for bit
     R = design.reference.vector(t, n, libm=True)
     D = design.scenario.disturbance_profile().samples(t, libm=True)[None, :]
