@@ -26,6 +26,7 @@ from .closed_loop import (
     LoopRollout,
     controller_layout,
     controller_step,
+    estimate_copies,
     initial_controller_state,
     initial_loop_state,
     loop_layout,
@@ -114,6 +115,7 @@ __all__ = [
     "loop_rollout",
     "LoopRollout",
     "initial_controller_state",
+    "estimate_copies",
     "initial_loop_state",
     # layouts
     "Layout",

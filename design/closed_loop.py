@@ -48,6 +48,7 @@ __all__ = [
     "loop_rollout",
     "LoopRollout",
     "initial_controller_state",
+    "estimate_copies",
     "initial_loop_state",
 ]
 
@@ -444,6 +445,48 @@ def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
     W0 = design.prior if W0 is None else np.asarray(W0, dtype=float)
     own = predictor_kind(design.predictor.kind).initial(design, xhat0)
     return lay.pack(xi_hat=xhat0, zeta=np.zeros((n - 1) * p), W=W0, ubuf=np.zeros(2 * m), **own)
+
+
+def estimate_copies(design) -> np.ndarray:
+    """Where the controller state at rest copies the initial estimate: the entries ``xhat0`` sets.
+
+    ``initial_controller_state(design, xhat0)`` is ``initial_controller_state(design, 0)`` with entry j
+    replaced by ``xhat0[index[j]]`` wherever ``index[j] >= 0`` (``xi_hat``, and a predictor's fields
+    that start at the estimate, e.g. the Smith ``zbuf``). Generated C sets a state from a run-time
+    estimate with this table instead of knowing the predictor kind.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    numpy.ndarray of int
+        One index per controller-state entry, -1 where the entry does not depend on xhat0.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design().with_(predictor={"kind": "smith", "blocks": 2}, timing={"T": 0.001})
+    >>> index = estimate_copies(d)
+    >>> index[:2].tolist(), index[controller_layout(d).slice("zbuf")].tolist()
+    ([0, 1], [0, 1, 0, 1, 0, 1])
+    """
+    n = design.n
+    base = initial_controller_state(design, np.zeros(n))
+    index = np.full(base.size, -1)
+    for i in range(n):
+        changed = initial_controller_state(design, np.eye(n)[i]) != base
+        if np.any(changed & (index >= 0)):
+            raise ValueError(f"predictor.kind = {design.predictor.kind!r}: a state entry at rest depends on more "
+                             "than one entry of xhat0, so it is not a copy of the estimate")
+        index[changed] = i
+    probe = np.linspace(0.3, 0.7, n) + np.pi  # any estimate: the table must reproduce it exactly
+    rebuilt = np.where(index >= 0, probe[np.maximum(index, 0)], base)
+    if not np.array_equal(rebuilt, initial_controller_state(design, probe)):
+        raise ValueError(f"predictor.kind = {design.predictor.kind!r}: its state at rest is not a copy of xhat0 "
+                         "entry by entry")
+    return index
 
 
 def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:

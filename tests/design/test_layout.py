@@ -3,7 +3,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ncskit.design import Layout, controller_layout, loop_layout, weight_layout
+from ncskit.design import (
+    Layout,
+    controller_layout,
+    estimate_copies,
+    initial_controller_state,
+    loop_layout,
+    weight_layout,
+)
 from ncskit.design.layout import controller_state_layout
 
 
@@ -64,3 +71,17 @@ def test_loop_layout_holds_the_controller_layout(pendulum):
     vec = lay.pack(x=[1, 2], ctrl=np.zeros(controller_layout(pendulum).size), yline=np.full(50, 3.0),
                    uline=np.zeros(50))
     assert lay.get(vec, "yline")[0] == 3.0
+
+
+@pytest.mark.parametrize("kind", ["rollout", "smith", "none"])
+def test_estimate_copies_rebuild_the_state_at_rest(pendulum, kind):
+    design = pendulum.with_(predictor={"kind": kind})
+    index = estimate_copies(design)
+    lay = controller_layout(design)
+    assert index[lay.slice("xi_hat")].tolist() == [0, 1]
+    assert np.all(index[lay.slice("W")] == -1) and np.all(index[lay.slice("ubuf")] == -1)
+    xhat0 = np.array([0.123, -0.456])
+    base = initial_controller_state(design, np.zeros(2))
+    rebuilt = np.where(index >= 0, xhat0[np.maximum(index, 0)], base)
+    assert np.array_equal(rebuilt, initial_controller_state(design, xhat0))
+    assert (index >= 0).sum() == (2 if kind != "smith" else 2 * (2 * design.timing.m + 2))

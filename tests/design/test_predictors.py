@@ -102,3 +102,18 @@ def test_shipped_registry():
     assert [k for k in kinds if kinds[k].covered] == ["rollout"]
     assert [k for k in kinds if kinds[k].oracle] == ["true_model"]
     assert all(kinds[k].baseline for k in kinds)
+
+
+def test_estimate_copies_refuses_a_state_that_is_not_a_copy(pendulum):
+    from ncskit.design import estimate_copies
+
+    doubled = PredictorKind("toy_doubled", "toy", lambda step: step.xi_hat, reason="a test kind",
+                            state_fields=lambda design: (("x_twice", design.n),),
+                            update=lambda step, u: {"x_twice": step.fields["x_twice"]},
+                            initial=lambda design, xhat0: {"x_twice": 2 * np.asarray(xhat0, float)})
+    register_predictor(doubled)
+    try:
+        with pytest.raises(ValueError, match="not a copy of xhat0"):
+            estimate_copies(pendulum.with_(predictor={"kind": "toy_doubled"}))
+    finally:
+        unregister_predictor("toy_doubled")
