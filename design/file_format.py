@@ -123,8 +123,9 @@ def upgrade_design_dict(data: dict, source: str = "design") -> dict:
         out[new] = table
         done += renamed
     if fmt == _FORMAT_1:
-        warnings.warn(f"{source}: read {_FORMAT_1} as {DESIGN_FORMAT} ({', '.join(done) or 'no renamed names'}); "
-                      f"save_design writes the new format", DesignFormatWarning, stacklevel=2)
+        # reported at the design file itself (line 0: no source line follows), so the notice is one line
+        warnings.warn_explicit(f"read {_FORMAT_1} as {DESIGN_FORMAT} ({', '.join(done) or 'no renamed names'}); "
+                               f"save_design writes the new format", DesignFormatWarning, source, 0)
     elif done:
         warnings.warn(f"{source}: {', '.join(done)} (names of {_FORMAT_1})", DeprecationWarning, stacklevel=2)
     return out

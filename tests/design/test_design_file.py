@@ -79,7 +79,7 @@ def test_format_1_file_is_read_with_a_one_line_notice(tmp_path):
         design = load_design(old)
     assert len(caught) == 1
     message = str(caught[0].message)
-    assert "\n" not in message and str(old) in message
+    assert "\n" not in message and caught[0].filename == str(old)
     for rename in ("[model] -> [companion]", "predictor.substeps -> predictor.blocks",
                    "adaptation.radius -> adaptation.rho"):
         assert rename in message
@@ -92,6 +92,17 @@ def test_format_1_file_is_read_with_a_one_line_notice(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert load_design(path) == new
+
+
+def test_format_1_notice_is_one_line_on_stderr():
+    """As a user of the command line sees it: one line, naming the file."""
+    import subprocess
+    import sys
+
+    old = DATA / "pendulum_format1.toml"
+    code = f"from ncskit.design import load_design; load_design({str(old)!r})"
+    err = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stderr
+    assert err.count("\n") == 1 and err.startswith(f"{old}:0: DesignFormatWarning: read ncskit-design/1")
 
 
 def test_format_2_file_must_use_the_new_names(tmp_path):
