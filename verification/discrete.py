@@ -1,30 +1,67 @@
 """Discrete-time conditions for the code that runs at period h (T19): closed_loop.py's update equations."""
 from __future__ import annotations
 
-
+import casadi as ca
 import numpy as np
+
+from ncskit.design.model import rk4
 
 from .checks import make_check
 
-__all__ = ["rk4_matrix", "discrete_checks"]
+__all__ = ["observer_error_map", "discrete_checks"]
 
 
-def rk4_matrix(A: np.ndarray, h: float, q: int) -> np.ndarray:
-    """The RK4 map of x' = A x over h in q sub-steps: R(hA/q)^q, R(X) = I + X + X^2/2 + X^3/6 + X^4/24."""
-    n = A.shape[0]
-    X = A * h / q
-    R = np.eye(n) + X + X @ X / 2 + X @ X @ X / 6 + X @ X @ X @ X / 24
-    return np.linalg.matrix_power(R, q)
+def observer_error_map(design) -> np.ndarray:
+    """The linear part of the discrete observer's error map: e <- (R(h A_s) - h L c^T) e (T19a).
+
+    The observer runs xi_hat <- RK4_h(model) + h L (y_m - c^T xi_hat); its linear part is the RK4 step of
+    x' = A_s x. The matrix is the Jacobian of that step, built with the code's own ``rk4`` (``rk4_substeps``
+    sub-steps) on a CasADi symbol, so the RK4 formula is written once.
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+        (Anything with ``gains.A_s``, ``gains.L``, ``gains.c``, ``timing.h`` and ``timing.rk4_substeps``.)
+
+    Returns
+    -------
+    (n, n) ndarray
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> E = observer_error_map(pendulum_design())
+    >>> bool(np.max(np.abs(np.linalg.eigvals(E))) < 1)
+    True
+    """
+    g, t = design.gains, design.timing
+    e = ca.SX.sym("e", g.A_s.shape[0])
+    A_s = ca.DM(g.A_s)
+    e_next = rk4(lambda z: ca.mtimes(A_s, z), e, t.h, t.rk4_substeps) - t.h * ca.DM(g.L) * ca.dot(ca.DM(g.c), e)
+    return np.array(ca.evalf(ca.jacobian(e_next, e)))
 
 
-def discrete_checks(design, asm, filt):
-    """Spectral radii of the discretised observer and filter, h sigma gamma < 1, h gamma psi_f_sup^2 < 1."""
+def discrete_checks(design, asm, filt) -> list:
+    """Spectral radii of the discretised observer and filter, h sigma gamma < 1, h gamma psi_f_sup^2 < 1 (T19).
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+    asm : Assumptions
+        (Its ``psi_sup``.)
+    filt : dict
+        The filter gains (its ``"N1"``).
+
+    Returns
+    -------
+    list of Check
+        ``discrete_observer_stable``, ``discrete_filter_stable``, ``discrete_leakage``, ``discrete_gradient_step``.
+    """
     g = design.gains
     t = design.timing
     ad = design.adaptation
     out = []
-    E = rk4_matrix(g.A_s, t.h, t.rk4_substeps) - t.h * np.outer(g.L, g.c)   # xi_hat <- RK4_h(...) + h L y~ (T19a)
-    rho_o = float(np.max(np.abs(np.linalg.eigvals(E))))
+    rho_o = float(np.max(np.abs(np.linalg.eigvals(observer_error_map(design)))))
     out.append(make_check("discrete_observer_stable", rho_o, 1.0, "<",
                           f"spectral radius of RK4_h(A_s) - h L c^T = {rho_o:.6f} (h = {t.h:g})", "(T19a)"))
     if design.n > 1:

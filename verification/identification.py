@@ -1,4 +1,4 @@
-"""The prior W0: batch least squares on recorded (y, u) data shipped with the package (DESIGN 3).
+"""The prior W0: batch least squares on recorded (y, u) data shipped with the package.
 
 ``record_experiment`` produces the shipped file ``data/<plant>_id.csv`` (columns t, y, u: the plant output and
 the input applied at the actuator, sampled at h). It runs the true plant (RK4, zero-order hold) under a
@@ -13,21 +13,54 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ncskit.design.model import rk4
+
 __all__ = ["DATA_DIR", "record_experiment", "load_experiment", "identify_prior", "data_path"]
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
 
 def data_path(plant_name: str) -> Path:
+    """Where the shipped identification data of a plant are.
+
+    Parameters
+    ----------
+    plant_name : str
+        The plant's registry name, e.g. ``"pendulum"``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``DATA_DIR / "<plant>_id.csv"`` (it may not exist).
+
+    Examples
+    --------
+    >>> data_path("pendulum").name
+    'pendulum_id.csv'
+    """
     return DATA_DIR / f"{plant_name}_id.csv"
 
 
 def record_experiment(design, t_final: float = 20.0, u_limit: float = 40.0) -> np.ndarray:
-    """Simulate the identification experiment (n = 2 plants); returns rows (t, y, u).
+    """Simulate the identification experiment (n = 2 plants).
 
     The reference is a slow large sinusoid plus faster small ones, so that (x1, x2) sweeps most of Omega
     (about 90 % of each half-width), tracked by a linear law u = (r'' - f'(0) x1 + K (r - x)) / g(0) limited to
     ``u_limit`` (the experiment's actuator range, independent of the controller's saturation u_max).
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+        A second-order design (its plant and sampling period h).
+    t_final : float
+        Duration of the experiment (s).
+    u_limit : float
+        The experiment's input limit.
+
+    Returns
+    -------
+    (N, 3) ndarray
+        Rows (t, y, u) at the samples of period h.
     """
     if design.n != 2:
         raise ValueError("record_experiment: the shipped experiment is for second-order plants")
@@ -35,7 +68,7 @@ def record_experiment(design, t_final: float = 20.0, u_limit: float = 40.0) -> n
     h = design.timing.h
     x = ca.SX.sym("x", 2)
     u = ca.SX.sym("u")
-    step = ca.Function("step", [x, u], [_rk4(lambda z: plant.dynamics(z, u, 0.0), x, h)])
+    step = ca.Function("step", [x, u], [rk4(lambda z: plant.dynamics(z, u, 0.0), x, h, 1)])
     hi = np.array(plant.omega.hi)
     # position: 0.85 hi1 slow + 0.1 hi1 fast; velocity peaks near hi2
     w = np.array([0.37, 1.0 * hi[1] / (0.1 * hi[0]) * 0.55, 1.0 * hi[1] / (0.1 * hi[0]) * 0.93])
@@ -58,15 +91,18 @@ def record_experiment(design, t_final: float = 20.0, u_limit: float = 40.0) -> n
     return np.array(rows)
 
 
-def _rk4(rhs, x, dt):
-    k1 = rhs(x)
-    k2 = rhs(x + dt / 2 * k1)
-    k3 = rhs(x + dt / 2 * k2)
-    k4 = rhs(x + dt * k3)
-    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
 def load_experiment(plant_name: str) -> np.ndarray:
+    """The shipped identification data of a plant (ValueError, one line, when none is shipped).
+
+    Parameters
+    ----------
+    plant_name : str
+
+    Returns
+    -------
+    (N, 3) ndarray
+        Rows (t, y, u).
+    """
     path = data_path(plant_name)
     if not path.is_file():
         raise ValueError(f"no identification data for plant {plant_name!r} ({path.name} is not shipped)")
@@ -74,7 +110,19 @@ def load_experiment(plant_name: str) -> np.ndarray:
 
 
 def identify_prior(design, data: np.ndarray | None = None) -> np.ndarray:
-    """W0 by batch least squares on (y, u) data (n = 2): target dx2/dt - A_s[n,:] x - g_c u on psi(x, u)."""
+    """W0 by batch least squares on (y, u) data (n = 2): target dx2/dt - A_s[n,:] x - g_c u on psi(x, u).
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+        A second-order design (its basis, A_s, g_c and what is learned).
+    data : (N, 3) ndarray, optional
+        Rows (t, y, u); default: the shipped data of the design's plant.
+
+    Returns
+    -------
+    ndarray of length ``design.regressor_size``
+    """
     if design.n != 2:
         raise ValueError("identify_prior: implemented for second-order plants")
     data = load_experiment(design.plant.name) if data is None else data
