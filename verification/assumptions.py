@@ -287,7 +287,7 @@ def compute_assumptions(design) -> Assumptions:
             vals_i = sgn * np.concatenate([Jv[0][:, i], Jv[1][:, i]])
             top = np.argsort(vals_i)[-4:]
             starts = np.array([np.concatenate([X[j % X.shape[0]], [(-U if j < X.shape[0] else U)]]) for j in top])
-            best, _ = maximize(("jac", key, i, sgn), z, sgn * Jh[i], zlo, zhi, starts)
+            best, _ = maximize(z, sgn * Jh[i], zlo, zhi, starts)
             if sgn > 0:
                 J_hi[i] = max(J_hi[i], best)
             else:
@@ -297,7 +297,7 @@ def compute_assumptions(design) -> Assumptions:
     grid_Lh = float(max(dist[0].max(), dist[1].max()))
     top = np.argsort(np.concatenate(dist))[-6:]
     starts = np.array([np.concatenate([X[j % X.shape[0]], [(-U if j < X.shape[0] else U)]]) for j in top])
-    best, _ = maximize(("lh", key), z, ca.sumsqr(Jh - ca.DM(K)), zlo, zhi, starts)
+    best, _ = maximize(z, ca.sumsqr(Jh - ca.DM(K)), zlo, zhi, starts)
     L_h = max(grid_Lh, float(np.sqrt(max(best, 0.0))))
 
     out = Assumptions(

@@ -54,12 +54,6 @@ def controller_radius(design, asm, pred):
                 gains=gains.tolist(), lip=lip, Lam_e_p=lamP * pred["r_pP"])
 
 
-def _digest(*values) -> str:
-    import hashlib
-
-    return hashlib.sha256(b"".join(np.asarray(v, float).tobytes() for v in values)).hexdigest()
-
-
 def _phase_ref(design, phi):
     ref = design.reference
     n = design.n
@@ -222,7 +216,7 @@ def saturation_checks(design, asm, ctrl, pred, starts: int = 6, seed: int = 0):
         S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
         S[:, 1 + n:1 + 2 * n] = 0.0
         S[:, 1 + 2 * n:] = W0
-        best, _ = maximize(("sat", design.hash, _digest(pred["P"], pred["r_pP"], ctrl["r_track"], ctrl["r_s"])), z, u_raw**2, lo, hi, S, cons_sx, np.zeros(len(cons)))
+        best, _ = maximize(z, u_raw**2, lo, hi, S, cons_sx, np.zeros(len(cons)))
         u_opt = math.sqrt(max(best, 0.0))
     else:
         u_opt = math.inf

@@ -18,13 +18,6 @@ from .optimize import maximize
 __all__ = ["observer_counterexample", "controller_counterexample"]
 
 
-def _digest(*values) -> str:
-    """Key part for the solver cache: the numbers baked into a search's expression."""
-    import hashlib
-
-    return hashlib.sha256(b"".join(np.asarray(v, float).tobytes() for v in values)).hexdigest()
-
-
 def _model_h(design, x, v, W):
     from ncskit.design.model import regressor
 
@@ -104,7 +97,7 @@ def observer_counterexample(design, robust, starts: int = 10, seed: int = 1):
     hi = np.concatenate([plant.omega.hi, plant.omega.hi, [plant.u_max, plant.b_d], W0 + ad.radius])
     S = _observer_starts(design, robust, starts, seed, lo, hi)
     cons = _set_constraint(design, W)
-    best, zb = maximize(("cx_obs", design.hash, _digest(P, alpha, beta)), z, obj, lo, hi, S, ca.vertcat(*cons) if cons else None,
+    best, zb = maximize(z, obj, lo, hi, S, ca.vertcat(*cons) if cons else None,
                         np.zeros(len(cons)) if cons else None)
     point = {} if zb is None else {"xi": zb[:n].tolist(), "xi_hat": zb[n:2 * n].tolist(), "v": float(zb[2 * n]),
                                    "d": float(zb[2 * n + 1])}
@@ -153,7 +146,7 @@ def controller_counterexample(design, asm, ctrl, pred, starts: int = 10, seed: i
     S = lo + rng.uniform(0, 1, (starts, z.shape[0])) * (hi - lo)
     S[:, n:2 * n] *= 0.1
     S[:, 2 * n + 2:] = W0
-    best, zb = maximize(("cx_ctl", design.hash, _digest(pred["P"], pred["r_pP"], pred["r_p"], B)), z, obj, lo, hi, S, ca.vertcat(*cons), np.zeros(len(cons)))
+    best, zb = maximize(z, obj, lo, hi, S, ca.vertcat(*cons), np.zeros(len(cons)))
     point = {} if zb is None else {"x_future": zb[:n].tolist(), "e_p": zb[n:2 * n].tolist(), "phase": float(zb[2 * n])}
     ok = best <= 0
     return make_check(
