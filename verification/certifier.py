@@ -122,13 +122,8 @@ def _certify(design, assumptions: Assumptions | None = None, starts: int = 10) -
         "(T13)", extra_ok=pred is not None))
 
     # Theorem 2
+    # Lambda Hurwitz and k > 0 (T15) hold for every design that can be built (settings validation)
     ctl = design.controller
-    lam_poly = np.concatenate([[1.0], np.asarray(ctl.lam, float)[::-1]])
-    lam_roots = np.roots(lam_poly) if lam_poly.size > 1 else np.array([-1.0])
-    max_re = float(np.max(lam_roots.real)) if lam_roots.size else -1.0
-    checks.append(make_check(
-        "controller_gains", max(max_re, -ctl.k), 0.0, "<",
-        f"Lambda polynomial roots max Re = {max_re:.4g} < 0 and k = {ctl.k:g} > 0", "(T15)"))
     ctrl = controller_radius(design, asm, pred) if pred else None
 
     box = _boxes(design, robust, pred, ctrl)

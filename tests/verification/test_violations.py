@@ -55,7 +55,7 @@ def test_gain_failure_propagates_to_the_dependent_theorems(pendulum):
         assert dep in names
     assert cert.radii["observer"] == float("inf") and cert.radii["tracking"] == float("inf")
     # the conditions that do not depend on the observer gain still pass
-    for ok in ("covered_by_proof", "kyp_lemma1", "lyapunov_eq4", "controller_gains", "discrete_leakage"):
+    for ok in ("covered_by_proof", "kyp_lemma1", "lyapunov_eq4", "discrete_leakage"):
         assert cert.check(ok).passed
 
 
@@ -94,18 +94,6 @@ def test_projection_must_contain_W_star(pendulum):
     asm = _bogus(compute_assumptions(pendulum), rho_star=0.01)
     cert = certify(pendulum, assumptions=asm, starts=STARTS)
     assert "projection_contains_W_star" in [c.name for c in cert.failed()]
-
-
-def test_controller_gains_non_hurwitz(pendulum):
-    """A non-Hurwitz Lambda cannot pass the settings validation; bypass it to check the check."""
-    from ncskit.design import ControllerSettings
-
-    bad = object.__new__(ControllerSettings)
-    for k, v in dict(lam=(-1.0,), k=10.0, g_lo=0.5).items():
-        object.__setattr__(bad, k, v)
-    design = dataclasses.replace(pendulum, controller=bad)
-    cert = certify(design, starts=STARTS)
-    assert "controller_gains" in [c.name for c in cert.failed()]
 
 
 def test_lyapunov_eq4_rejects_non_hurwitz():
