@@ -65,9 +65,8 @@ def adaptive_theorem(design, asm, robust, filt):
     set_r = ad.radius if ad.projection == "ball" else ad.radius * math.sqrt(design.regressor_size)
     kappa = filt["C1"] * zeta * gamma * psi_f                    # |eta| <= kappa Y + eta0   (T11a)
     eta0 = filt["C1"] * zeta * gamma * sigma * set_r
-    L0 = float(asm.extra.get("L_h_uncentred", asm.L_h))
     r_e = robust["r_e"] if robust else math.inf
-    Delta_f = filt["N1"] * (L0 * r_e + asm.eps_bar + asm.b_d)    # (T12)
+    Delta_f = filt["N1"] * (asm.L_h_uncentred * r_e + asm.eps_bar + asm.b_d)    # (T12)
     if P is not None:
         cPc = float(g.c @ np.linalg.solve(P, g.c))
         G = math.sqrt(cPc * nu / alpha)

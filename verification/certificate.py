@@ -2,28 +2,62 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from .checks import Check
 from .checks import _num as _f  # JSON-safe float: nan/inf as strings
 
-__all__ = ["Certificate", "CERTIFICATE_FORMAT"]
+__all__ = ["Certificate", "CERTIFICATE_FORMAT", "ERROR_RADII", "jsonable_fields"]
 
 CERTIFICATE_FORMAT = "ncskit-certificate/1"
+"""The ``format`` of the certificate's JSON; ``Certificate.from_json`` reads only this one."""
+
+ERROR_RADII = ("observer", "prediction", "tracking")
+"""The radii of the three state errors a simulation measures: observer ||x(t-T) - xi_hat(t)||, prediction
+||x(t+T) - x_p(t)|| and tracking ||x(t) - x_d(t-T)|| (keys of ``Certificate.radii``, which holds more)."""
+
+
+def jsonable_fields(record) -> dict:
+    """The fields of a dataclass as JSON types (arrays as nested lists), in field order.
+
+    Parameters
+    ----------
+    record : dataclass instance
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> @dataclass(frozen=True)
+    ... class Bound:
+    ...     r: float
+    ...     P: np.ndarray
+    >>> jsonable_fields(Bound(r=1.0, P=np.eye(1)))
+    {'r': 1.0, 'P': [[1.0]]}
+    """
+    return {f.name: _jsonable(getattr(record, f.name)) for f in fields(record)}
+
+
+def _jsonable(v):
+    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 @dataclass
 class Certificate:
-    """Result of ``certify``.
+    """Result of ``certify``: every check, the radii, the Lyapunov function of Theorem 1 (a) and the constants.
 
-    Attributes
+    Parameters
     ----------
     design_hash : str
+        ``Design.hash`` of the certified design.
     passed : bool
         True only when every check passed.
     checks : list of Check
+        In the order of docs/theory.md.
     radii : dict
         "observer" (||x(t-T) - xi_hat(t)||), "prediction" (||x(t+T) - x_p(t)||), "tracking"
         (||x(t) - x_d(t-T)||), plus "output" (|y~|), "sliding" (|s|), "adaptive_output", "adaptive_weights";
@@ -34,6 +68,18 @@ class Certificate:
         The matrix of V_e(e) = e^T P e.
     xi_hat_slice : (start, stop)
         Where xi_hat sits in the controller state.
+    constants : dict
+        The numbers of every stage (assumptions, bounds of each theorem step) as JSON types.
+    wall_time : float
+        Seconds ``certify`` took.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import certify
+    >>> cert = certify(pendulum_design(), starts=2)
+    >>> cert.passed, len(cert.checks)
+    (True, 21)
     """
 
     design_hash: str
@@ -48,16 +94,45 @@ class Certificate:
     wall_time: float = 0.0
 
     def failed(self) -> list:
+        """The checks that failed.
+
+        Returns
+        -------
+        list of Check
+        """
         return [c for c in self.checks if not c.passed]
 
     def check(self, name: str) -> Check:
+        """The check called ``name`` (KeyError when there is none).
+
+        Parameters
+        ----------
+        name : str
+            E.g. ``"gain_condition"``.
+
+        Returns
+        -------
+        Check
+        """
         for c in self.checks:
             if c.name == name:
                 return c
         raise KeyError(name)
 
     def lyapunov(self, xi, ctrl_states) -> np.ndarray:
-        """V_e = e^T P e with e = xi - xi_hat for each row (xi: (N, n), ctrl_states: (N, controller size))."""
+        """V_e = e^T P e with e = xi - xi_hat for each row.
+
+        Parameters
+        ----------
+        xi : (N, n) array
+            The delayed plant states x(t - T).
+        ctrl_states : (N, controller state size) array
+            The controller states (xi_hat at ``xi_hat_slice``).
+
+        Returns
+        -------
+        (N,) ndarray
+        """
         xi = np.atleast_2d(np.asarray(xi, float))
         cs = np.atleast_2d(np.asarray(ctrl_states, float))
         a, b = self.xi_hat_slice
@@ -65,10 +140,23 @@ class Certificate:
         return np.einsum("ki,ij,kj->k", e, self.P, e)
 
     def digest(self) -> dict:
+        """What an export carries: the design hash, the verdict and the radii (JSON types).
+
+        Returns
+        -------
+        dict
+            ``{"design_hash", "passed", "radii"}``.
+        """
         return {"design_hash": self.design_hash, "passed": bool(self.passed),
                 "radii": {k: _f(v) for k, v in self.radii.items()}}
 
     def to_dict(self) -> dict:
+        """The certificate as JSON types (format ``CERTIFICATE_FORMAT``).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "format": CERTIFICATE_FORMAT,
             "design_hash": self.design_hash,
@@ -84,15 +172,48 @@ class Certificate:
         }
 
     def to_json(self) -> str:
+        """``to_dict`` as indented JSON text.
+
+        Returns
+        -------
+        str
+        """
         return json.dumps(self.to_dict(), indent=2, sort_keys=False)
 
     @classmethod
     def from_json(cls, text: str, design=None) -> "Certificate":
-        """Parse JSON; with ``design`` given, refuse (ValueError) a certificate for another design hash."""
+        """Parse the JSON text of ``to_json``; see ``from_dict``.
+
+        Parameters
+        ----------
+        text : str
+        design : ncskit.design.Design, optional
+            When given, a certificate for another design hash is refused (ValueError).
+
+        Returns
+        -------
+        Certificate
+        """
         try:
             d = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ValueError(f"certificate: not valid JSON ({exc})") from None
+        return cls.from_dict(d, design)
+
+    @classmethod
+    def from_dict(cls, d: dict, design=None) -> "Certificate":
+        """The certificate of a ``to_dict`` mapping; ValueError (one line) for another format, for a verdict that
+        disagrees with its checks, or (``design`` given) for another design hash.
+
+        Parameters
+        ----------
+        d : dict
+        design : ncskit.design.Design, optional
+
+        Returns
+        -------
+        Certificate
+        """
         if not isinstance(d, dict) or d.get("format") != CERTIFICATE_FORMAT:
             fmt = d.get("format") if isinstance(d, dict) else None
             raise ValueError(f"certificate: format = {fmt!r}, this ncskit reads {CERTIFICATE_FORMAT!r}")

@@ -7,11 +7,11 @@ import time
 import numpy as np
 
 from .adaptive import adaptive_theorem
-from .assumptions import Assumptions, compute_assumptions
+from .assumptions import Assumptions, assumption_checks, compute_assumptions
 from .bounded_real import gain_condition, robust_observer
 from .certificate import Certificate
 from .checks import make_check
-from .containment import assumption_checks, containment_checks
+from .containment import containment_checks
 from .controller import controller_radius, saturation_checks, tracking_gain
 from .counterexample import controller_counterexample, observer_counterexample
 from .coverage import covered_by_proof

@@ -1,4 +1,4 @@
-"""Set containment (T17): the ultimate set and the initial set lie inside Omega; Assumption 3 on Omega."""
+"""Set containment (T17): the ultimate set and the initial set lie inside Omega."""
 from __future__ import annotations
 
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from .checks import make_check
 
-__all__ = ["tube_room", "containment_checks", "assumption_checks"]
+__all__ = ["tube_room", "containment_checks"]
 
 
 def tube_room(design) -> np.ndarray:
@@ -48,24 +48,4 @@ def containment_checks(design, radii, box):
         f"{np.round(box['observer_all_time'], 4).tolist()} vs room {np.round(room0, 4).tolist()} around x0 "
         f"(xi_hat(0) in Omega: {xh_in})", "(T17b)", extra_ok=xh_in,
         data={"need": need0.tolist(), "room": room0.tolist()}))
-    return out
-
-
-def assumption_checks(design, asm):
-    """Assumption 3 (g_d >= |g| >= g0, sign of g) on a grid of Omega, and W* inside the projection set."""
-    plant = design.plant
-    X = plant.omega.grid(41)
-    g = np.array(plant.g_function()(X.T)).ravel()
-    gd = np.array(plant.g_d_function()(X.T)).ravel()
-    sg = plant.g_sign * g
-    lo_margin = float(np.min(sg) - plant.g0)
-    hi_margin = float(np.min(gd - np.abs(g)))
-    out = [make_check(
-        "assumption_g_bounds", min(lo_margin, hi_margin), 0.0, ">=",
-        f"sign(g) g - g0 >= {lo_margin:.4g} and g_d - |g| >= {hi_margin:.4g} on a 41^n grid of Omega", "(T2b)")]
-    ad = design.adaptation
-    out.append(make_check(
-        "projection_contains_W_star", asm.rho_star, ad.radius, "<=",
-        f"{'||W*-W0||' if ad.projection == 'ball' else 'max|W*_i-W0_i|'} = {asm.rho_star:.4g} within the "
-        f"{ad.projection} radius {ad.radius:g}; eps_bar = {asm.eps_bar:.4g}, delta_W = {asm.delta_W:.4g}", "(T3)"))
     return out

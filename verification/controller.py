@@ -150,15 +150,14 @@ def saturation_checks(design, asm, ctrl, pred, starts: int = 6, seed: int = 0):
     # ---- clipping of g_hat: needs g_lo <= sgn g_hat <= g_d on Omega x set (T18b)
     X = plant.omega.grid(41)
     gd_min = float(np.min(np.array(plant.g_d_function()(X.T)).ravel()))
-    ex = asm.extra
     set_r = ad.radius if ad.projection == "ball" else ad.radius * math.sqrt(design.basis.size)
     if ad.learn == "f_only":
         g_lo_v = g_hi_v = sgn * ad.g_c
     else:
         # g_hat = g - r_g - (W_g* - W_g)^T Phi, |r_g| <= eps_g, ||W_g* - W_g|| <= rho* + set radius
         spread = asm.eps_g + (asm.rho_star + set_r) * asm.phi_sup
-        g_lo_v = (ex["g_min"] if sgn > 0 else -ex["g_max"]) - spread
-        g_hi_v = (ex["g_max"] if sgn > 0 else -ex["g_min"]) + spread
+        g_lo_v = (asm.g_min if sgn > 0 else -asm.g_max) - spread
+        g_hi_v = (asm.g_max if sgn > 0 else -asm.g_min) + spread
     margin = min(g_lo_v - ctl.g_lo, gd_min - g_hi_v)
     checks.append(make_check(
         "clip_inactive", margin, 0.0, ">",

@@ -11,6 +11,7 @@ import math
 import casadi as ca
 import numpy as np
 
+from .assumptions import weight_parts
 from .checks import make_check
 from .controller import _phase_ref, control_law_sx
 from .optimize import maximize
@@ -45,12 +46,12 @@ def _observer_starts(design, robust, starts, seed, lo, hi):
     g = np.array(plant.g_function()(X.T)).ravel()
     Phi = design.basis.phi_numpy(X)
     W0 = design.prior
-    l = design.basis.size
+    W0f, W0g = weight_parts(design, W0)
     errs = []
     for v in (-U, U):
-        hh = design.adaptation.g_c * v + Phi @ W0[:l]
+        hh = design.adaptation.g_c * v + Phi @ W0f
         if design.adaptation.learn == "f_and_g":
-            hh = hh + v * (Phi @ W0[l:])
+            hh = hh + v * (Phi @ W0g)
         errs.append(f0 + g * v - hh)
     E = np.stack(errs, axis=1)                      # (N, 2)
     top = np.argsort(np.max(np.abs(E), axis=1))[-max(1, starts // 2):]
