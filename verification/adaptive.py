@@ -2,20 +2,65 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
 
+from .assumptions import set_radius
 from .checks import make_check
 from .sdp import max_eig, min_eig, solve
 
-__all__ = ["adaptive_lmi", "adaptive_theorem"]
+__all__ = ["AdaptiveBound", "theorem1b_adaptive", "adaptive_lmi"]
+
+
+@dataclass(frozen=True)
+class AdaptiveBound:
+    """Theorem 1 (b): the ultimate bounds of the adaptive observer (T10-T12); inf where a condition fails.
+
+    Parameters
+    ----------
+    adaptive_output : float
+        Y = limsup |y~| (the radius "adaptive_output").
+    adaptive_weights : float
+        limsup ||W* - W_hat|| (the radius "adaptive_weights").
+    alpha_b : float
+        The decay rate alpha = min(sigma gamma, 1.9 decay(A_o)) of V_b.
+    nu_b : float
+        The (T10) multiplier nu (inf when infeasible).
+    """
+
+    adaptive_output: float
+    adaptive_weights: float
+    alpha_b: float
+    nu_b: float
 
 
 def adaptive_lmi(A_o, b0, c, alpha):
     """(T10): min nu s.t. [[A_o^T P + P A_o + alpha P, P b0], [b0^T P, -nu]] <= 0, P b0 = c, P > 0.
 
-    Returns (nu, P) after a numpy re-check, or (inf, None).
+    Parameters
+    ----------
+    A_o : (n, n) ndarray
+        The observer matrix.
+    b0 : (n,) ndarray
+        The vector of Lemma 1.
+    c : (n,) ndarray
+        Output vector.
+    alpha : float
+        Decay rate (> 0).
+
+    Returns
+    -------
+    (nu, P)
+        After a numpy re-check; ``(inf, None)`` when infeasible.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> nu, P = adaptive_lmi(np.array([[1.0, 1.0], [0.0, -1.0]]), np.array([1.0, 1.0]), np.array([1.0, 0.0]), 1.0)
+    >>> nu, P
+    (inf, None)
     """
     n = A_o.shape[0]
     P = cp.Variable((n, n), symmetric=True)
@@ -37,13 +82,23 @@ def adaptive_lmi(A_o, b0, c, alpha):
     return math.inf, None
 
 
-def adaptive_theorem(design, asm, robust, filt):
-    """Theorem 1 (b) for Gamma = gamma I. Returns the checks and the adaptive radii.
+def theorem1b_adaptive(design, asm, observer, filt) -> tuple:
+    """Theorem 1 (b) for Gamma = gamma I: the quadratic form (T10), the learning-rate small gain (T11) and the
+    adaptive radii.
 
     Parameters
     ----------
-    robust : dict from ``bounded_real.robust_observer`` (its ultimate r_e bounds Delta, T12).
-    filt : dict with N1 (L1 gain of N^-1), Z1 (L1 gain of (sI-A_N)^-1 B_N, per unit), C1 (L1 of C_N (sI-A_N)^-1).
+    design : ncskit.design.Design
+    asm : Assumptions
+    observer : ObserverBound or None
+        Theorem 1 (a); its ultimate r_e bounds Delta (T12). None when it failed (the radii are then inf).
+    filt : FilterGains
+        N1 (L1 gain of N^-1), Z1 (L1 gain of (sI-A_N)^-1 B_N, per unit), C1 (L1 of C_N (sI-A_N)^-1).
+
+    Returns
+    -------
+    (list of Check, AdaptiveBound)
+        The checks ``adaptive_leakage``, ``adaptive_lmi``, ``learning_rate_swap`` and the bounds.
     """
     g = design.gains
     ad = design.adaptation
@@ -60,13 +115,13 @@ def adaptive_theorem(design, asm, robust, filt):
         f"quadratic form (T10) negative semidefinite with P b0 = c: nu = {nu:.4g} (numpy re-checked)"
         if P is not None else "quadratic form (T10) infeasible", "(T10)", extra_ok=P is not None))
     psi_sup = asm.psi_sup
-    psi_f = filt["N1"] * psi_sup
-    zeta = filt["Z1"] * psi_sup
-    set_r = ad.radius if ad.projection == "ball" else ad.radius * math.sqrt(design.regressor_size)
-    kappa = filt["C1"] * zeta * gamma * psi_f                    # |eta| <= kappa Y + eta0   (T11a)
-    eta0 = filt["C1"] * zeta * gamma * sigma * set_r
-    r_e = robust["r_e"] if robust else math.inf
-    Delta_f = filt["N1"] * (asm.L_h_uncentred * r_e + asm.eps_bar + asm.b_d)    # (T12)
+    psi_f = filt.N1 * psi_sup
+    zeta = filt.Z1 * psi_sup
+    rho_set = set_radius(design, design.regressor_size)
+    kappa = filt.C1 * zeta * gamma * psi_f                       # |eta| <= kappa Y + eta0   (T11a)
+    eta0 = filt.C1 * zeta * gamma * sigma * rho_set
+    r_e = observer.r_e if observer else math.inf
+    Delta_f = filt.N1 * (asm.L_h_uncentred * r_e + asm.eps_bar + asm.b_d)    # (T12)
     if P is not None:
         cPc = float(g.c @ np.linalg.solve(P, g.c))
         G = math.sqrt(cPc * nu / alpha)
@@ -84,4 +139,4 @@ def adaptive_theorem(design, asm, robust, filt):
         W_rad = math.sqrt(gamma * Vb)
     else:
         Y, W_rad = math.inf, math.inf
-    return checks, {"adaptive_output": Y, "adaptive_weights": W_rad, "alpha_b": alpha, "nu_b": nu}
+    return checks, AdaptiveBound(adaptive_output=Y, adaptive_weights=W_rad, alpha_b=alpha, nu_b=nu)

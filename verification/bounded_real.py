@@ -8,21 +8,93 @@ Error equation with the centred Jacobian K (T6)::
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
 
 from .checks import make_check
+from .prediction import box_vertices
 from .sdp import max_eig, min_eig, solve
 
-__all__ = ["hinf_norm_sdp", "hinf_norm_sweep", "gain_condition", "robust_observer"]
+__all__ = ["ObserverBound", "theorem1a_observer", "hinf_norm_sdp", "hinf_norm_sweep", "gain_condition",
+           "robust_observer"]
+
+
+@dataclass(frozen=True)
+class ObserverBound:
+    """Theorem 1 (a): V_e = e^T P e with V_e' <= -alpha V_e + beta, and the radii it gives (T8, T9, T9b).
+
+    Parameters
+    ----------
+    a, mu, tau : float
+        The decay rate a and the multipliers of the (T8) LMI.
+    P : ndarray
+        The matrix of V_e.
+    level : float
+        limsup V_e <= level = beta / alpha.
+    r_e : float
+        Ultimate bound of ||e||, e = x(t-T) - xi_hat(t).
+    r_e_all : float
+        Bound of ||e|| for all t >= t0 (T9b).
+    box_all : ndarray
+        All-time componentwise bounds |e_i| (T9b).
+    P_all : ndarray or None
+        The matrix of the all-time SDP (None when it was not solved).
+    y_e, y_e_all : float
+        Ultimate and all-time bounds of |c^T e|.
+    alpha, beta : float
+        2 a and mu delta_bar^2 (T9).
+    V0 : float
+        Bound of V_e(t0) on the initial error set.
+    """
+
+    a: float
+    mu: float
+    tau: float
+    P: np.ndarray
+    level: float
+    r_e: float
+    r_e_all: float
+    box_all: np.ndarray
+    P_all: np.ndarray | None
+    y_e: float
+    y_e_all: float
+    alpha: float
+    beta: float
+    V0: float
+
+    @property
+    def box(self) -> np.ndarray:
+        """Ultimate componentwise bounds |e_i| <= sqrt(level (P^-1)_ii) (T17).
+
+        Returns
+        -------
+        ndarray
+        """
+        return np.sqrt(self.level) * np.sqrt(np.diag(np.linalg.inv(self.P)))
 
 
 def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
     """Bounded-real lemma (T7a): min g2 s.t. [[A^T P + P A + I, P b], [b^T P, -g2]] <= 0, P > 0.
 
-    Returns ``(bound, P)`` with ``bound >= ||(sI - A)^-1 b||_inf`` after a numpy re-check of the LMI
-    (the bound is inflated until the numpy maximum eigenvalue is <= 0).
+    Parameters
+    ----------
+    A : (n, n) ndarray
+    b : (n,) ndarray
+
+    Returns
+    -------
+    (bound, P)
+        ``bound >= ||(sI - A)^-1 b||_inf`` after a numpy re-check of the LMI (the bound is inflated until the
+        numpy maximum eigenvalue is <= 0); ``(inf, None)`` when A is not Hurwitz or the SDP fails.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bound, P = hinf_norm_sdp(np.array([[-2.0]]), np.array([1.0]))
+    >>> bool(0.5 <= bound <= 0.5 * 1.001)
+    True
     """
     n = A.shape[0]
     if np.max(np.linalg.eigvals(A).real) >= 0:
@@ -47,7 +119,25 @@ def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
 
 
 def hinf_norm_sweep(A: np.ndarray, b: np.ndarray, points: int = 4000) -> float:
-    """Independent numpy value of sup_w ||(jwI - A)^-1 b||_2 on a log grid (a lower estimate)."""
+    """Independent numpy value of sup_w ||(jwI - A)^-1 b||_2 on a log grid (a lower estimate).
+
+    Parameters
+    ----------
+    A : (n, n) ndarray
+    b : (n,) ndarray
+    points : int
+        Frequencies of the log grid (plus w = 0).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> hinf_norm_sweep(np.array([[-2.0]]), np.array([1.0]))
+    0.5
+    """
     n = A.shape[0]
     eig = np.abs(np.linalg.eigvals(A))
     w = np.concatenate([[0.0], np.logspace(np.log10(max(eig.min(), 1e-3)) - 3, np.log10(eig.max()) + 3, points)])
@@ -56,7 +146,24 @@ def hinf_norm_sweep(A: np.ndarray, b: np.ndarray, points: int = 4000) -> float:
 
 
 def gain_condition(A_o, b, K, L_h):
-    """Check ``gain_condition`` (T7): L_h < L_tol = 1 / ||(sI - A_K)^-1 b||_inf, A_K Hurwitz."""
+    """Check ``gain_condition`` (T7): L_h < L_tol = 1 / ||(sI - A_K)^-1 b||_inf, A_K = A_o + b K^T Hurwitz.
+
+    Parameters
+    ----------
+    A_o : (n, n) ndarray
+        The observer matrix.
+    b : (n,) ndarray
+        Input vector.
+    K : (n,) ndarray
+        Centre of the Jacobian box (T6).
+    L_h : float
+        Centred Lipschitz constant (T6).
+
+    Returns
+    -------
+    (Check, ndarray)
+        The check ``gain_condition`` and A_K.
+    """
     A_K = A_o + np.outer(b, K)
     hurwitz = bool(np.max(np.linalg.eigvals(A_K).real) < 0)
     g_sdp, _ = hinf_norm_sdp(A_K, b) if hurwitz else (math.inf, None)
@@ -83,7 +190,7 @@ def _t8_matrix(A_K, bb, L_h, a, P, tau, mu):
     ])
 
 
-def _radius_lmi(A_K, b, L_h, a):
+def _t8_lmi(A_K, b, L_h, a):
     """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P) re-checked, or (inf, None)."""
     n = A_K.shape[0]
     P = cp.Variable((n, n), symmetric=True)
@@ -133,8 +240,6 @@ def _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0):
     t = cp.Variable()
     bb = b.reshape(n, 1)
     M = _t8_matrix(A_K, bb, L_h, a, P, tau, mu)
-    from .predictor import box_vertices
-
     verts = box_vertices(e0_vec - r0, e0_vec + r0)
     cons = [M << 0, P >> np.eye(n), mu * delta_bar**2 / (2 * a) <= t]
     cons += [cp.quad_form(v, P) <= t for v in verts]
@@ -150,15 +255,31 @@ def _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0):
     return t_ok, Pv
 
 
-def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float):
+def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float) -> ObserverBound | None:
     """Theorem 1 (a): choose a and P (T8) for the smallest ultimate radius r_e = delta_bar sqrt(mu/(2 a lambda_min P)).
 
     The initial error set is e(0) in e0_vec + B(r0) (xi(0) = x0 +- r0, xi_hat(0) = xhat0), so
     V_e(0) <= (||P^{1/2} e0_vec|| + sqrt(lambda_max P) r0)^2.
 
+    Parameters
+    ----------
+    A_K : (n, n) ndarray
+        A_o + b K^T (T6').
+    b : (n,) ndarray
+        Input vector.
+    L_h : float
+        Centred Lipschitz constant (T6).
+    delta_bar : float
+        Total model-error bound (T4).
+    e0_vec : (n,) ndarray
+        x0 - xhat0, the centre of the initial error set.
+    r0 : float
+        Radius of the initial set of x0 (``scenario.initial_radius``).
+
     Returns
     -------
-    dict with a, mu, tau, P, level, r_e (ultimate), r_e_all (all-time), y_e (bound on |c^T e|), V0.
+    ObserverBound or None
+        None when A_K is not Hurwitz or (T8) is infeasible on the whole grid of a.
     """
     # golden-section search on log a over (0, a_hi); a_hi below the decay rate of A_K
     a_hi = 0.999 * float(-np.max(np.linalg.eigvals(A_K).real))
@@ -167,7 +288,7 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float):
     grid = a_hi * np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
     results = []
     for a in grid:
-        mu, P, tau = _radius_lmi(A_K, b, L_h, a)
+        mu, P, tau = _t8_lmi(A_K, b, L_h, a)
         if P is not None:
             r = delta_bar * math.sqrt(mu / (2 * a * min_eig(P)))
             results.append((r, a, mu, P, tau))
@@ -178,7 +299,7 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float):
     # one refinement between neighbours
     for a2 in (a * 0.8, a * 1.2):
         if a2 < a_hi:
-            mu2, P2, tau2 = _radius_lmi(A_K, b, L_h, a2)
+            mu2, P2, tau2 = _t8_lmi(A_K, b, L_h, a2)
             if P2 is not None:
                 r2 = delta_bar * math.sqrt(mu2 / (2 * a2 * min_eig(P2)))
                 if r2 < r:
@@ -195,6 +316,33 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float):
     if P_all is not None and math.sqrt(t_all) < r_all:
         r_all = math.sqrt(t_all / min_eig(P_all))
         box_all = math.sqrt(t_all) * np.sqrt(np.diag(np.linalg.inv(P_all)))
-    return dict(a=a, mu=mu, tau=tau, P=P, level=level, r_e=math.sqrt(level / lmin),
-                r_e_all=r_all, box_all=box_all, P_all=P_all, y_e=math.sqrt(level * cPc),
-                y_e_all=math.sqrt(max(level, V0) * cPc), alpha=2 * a, beta=mu * delta_bar**2, V0=V0)
+    return ObserverBound(a=a, mu=mu, tau=tau, P=P, level=level, r_e=math.sqrt(level / lmin),
+                         r_e_all=r_all, box_all=box_all, P_all=P_all, y_e=math.sqrt(level * cPc),
+                         y_e_all=math.sqrt(max(level, V0) * cPc), alpha=2 * a, beta=mu * delta_bar**2, V0=V0)
+
+
+def theorem1a_observer(design, asm) -> tuple:
+    """Theorem 1 (a), robust observer: the gain condition (T7), then the radius LMI (T8) and its bounds (T9).
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+    asm : Assumptions
+        K, L_h (T6) and delta_bar (T4).
+
+    Returns
+    -------
+    (list of Check, ObserverBound or None)
+        The checks ``gain_condition`` and ``robust_observer_lmi``; the bound, None when either fails.
+    """
+    g = design.gains
+    c_gain, A_K = gain_condition(g.A_o, g.b, asm.K, asm.L_h)
+    e0 = np.asarray(design.x0 - design.xhat0, float)
+    bound = robust_observer(A_K, g.b, asm.L_h, asm.delta_bar, e0, design.scenario.initial_radius) \
+        if c_gain.passed else None
+    c_lmi = make_check(
+        "robust_observer_lmi", bound.alpha if bound else math.inf, 0.0, ">",
+        (f"(T8) feasible: a = {bound.a:.4g}, mu = {bound.mu:.4g}, delta_bar = {asm.delta_bar:.4g}, "
+         f"r_e = {bound.r_e:.4g}") if bound else "(T8) not attempted or infeasible (gain condition fails)",
+        "(T8)", extra_ok=bound is not None)
+    return [c_gain, c_lmi], bound

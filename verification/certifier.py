@@ -1,4 +1,8 @@
-"""``certify(design)``: every condition of docs/theory.md as a named check, the radii, alpha and beta."""
+"""``certify(design)``: every condition of docs/theory.md as a named check, the radii, alpha and beta.
+
+The certifier runs the steps of the proof in the order of docs/theory.md; each step is a function that returns
+its checks and a typed bound, which the later steps read.
+"""
 from __future__ import annotations
 
 import math
@@ -6,67 +10,65 @@ import time
 
 import numpy as np
 
-from .adaptive import adaptive_theorem
+from ncskit.design.closed_loop import controller_layout
+
+from .adaptive import AdaptiveBound, theorem1b_adaptive
 from .assumptions import Assumptions, assumption_checks, compute_assumptions
-from .bounded_real import gain_condition, robust_observer
-from .certificate import Certificate
-from .checks import make_check
-from .containment import containment_checks
-from .controller import controller_radius, saturation_checks, tracking_gain
+from .bounded_real import ObserverBound, theorem1a_observer
+from .certificate import Certificate, jsonable_fields
+from .containment import containment_checks, error_boxes
 from .counterexample import controller_counterexample, observer_counterexample
 from .coverage import covered_by_proof
 from .discrete import discrete_checks
-from .filters import l1_gain
+from .filters import filter_gains
 from .kyp import kyp_check
 from .lyapunov import lyapunov_check
-from .predictor import prediction_bound
+from .prediction import PredictionBound, lemma2_prediction
+from .saturation import saturation_checks
+from .tracking import TrackingBound, theorem2_tracking, tracking_gain
 
-__all__ = ["certify", "filter_gains"]
-
-INF = math.inf
-
-
-def filter_gains(design) -> dict:
-    """L1 gains of N(s)^-1 (N1), of its state (sI-A_N)^-1 B_N (Z1) and of C_N (sI-A_N)^-1 (C1)."""
-    g = design.gains
-    if design.n == 1:
-        return {"N1": 1.0, "Z1": 0.0, "C1": 0.0}
-    A, B, C = g.A_N, g.B_N, g.C_N
-    r = A.shape[0]
-    N1 = float(l1_gain(A, B, C.reshape(1, r))[0])
-    Z1 = float(np.linalg.norm(l1_gain(A, B, np.eye(r))))
-    # C1: sup-norm gain from an r-vector input to C x, bounded by the 2-norm of the per-input L1 gains
-    C1 = float(np.linalg.norm([l1_gain(A, np.eye(r)[:, j], C.reshape(1, r))[0] for j in range(r)]))
-    return {"N1": N1, "Z1": Z1, "C1": C1}
+__all__ = ["certify", "certified_radii"]
 
 
-def _boxes(design, robust, pred, ctrl) -> dict:
-    """Componentwise bounds |e_i|, |e_p,i|, |eps_i| from the ellipsoids and the L1 gains (T17)."""
-    n = design.n
-    inf = np.full(n, INF)
-    out = {"observer": inf, "observer_all_time": inf, "prediction": inf, "tracking": inf}
-    if robust is not None:
-        d = np.sqrt(np.diag(np.linalg.inv(robust["P"])))
-        out["observer"] = np.sqrt(robust["level"]) * d
-        out["observer_all_time"] = np.asarray(robust["box_all"])
-    if pred is not None:
-        out["prediction"] = pred["r_pP"] * np.sqrt(np.diag(np.linalg.inv(pred["P"])))
-    if ctrl is not None:
-        out["tracking"] = np.asarray(ctrl["track_box"])
-    return out
+def certified_radii(observer: ObserverBound | None, prediction: PredictionBound | None,
+                    tracking: TrackingBound | None, adaptive: AdaptiveBound) -> dict:
+    """The radii of the certificate from the bounds of each theorem step (inf where a step failed).
+
+    Parameters
+    ----------
+    observer : ObserverBound or None
+        Theorem 1 (a).
+    prediction : PredictionBound or None
+        Lemma 2.
+    tracking : TrackingBound or None
+        Theorem 2.
+    adaptive : AdaptiveBound
+        Theorem 1 (b).
+
+    Returns
+    -------
+    dict
+        "observer", "observer_all_time", "output", "prediction", "sliding", "tracking", "adaptive_output",
+        "adaptive_weights".
+    """
+    inf = math.inf
+    return {
+        "observer": observer.r_e if observer else inf,
+        "observer_all_time": observer.r_e_all if observer else inf,
+        "output": min(observer.y_e, adaptive.adaptive_output) if observer else inf,
+        "prediction": prediction.r_p if prediction else inf,
+        "sliding": tracking.r_s if tracking else inf,
+        "tracking": tracking.r_track if tracking else inf,
+        "adaptive_output": adaptive.adaptive_output,
+        "adaptive_weights": adaptive.adaptive_weights,
+    }
 
 
 def certify(design, assumptions: Assumptions | None = None, starts: int = 10) -> Certificate:
-    """See ``_certify``; BLAS runs single-threaded inside (on a shared 2-core machine the threaded BLAS is
-    two orders of magnitude slower for these small problems)."""
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        return _certify(design, assumptions, starts)
-
-
-def _certify(design, assumptions: Assumptions | None = None, starts: int = 10) -> Certificate:
     """Check every condition of Theorems 1-2 (docs/theory.md) for ``design``.
+
+    BLAS runs single-threaded inside (on a shared 2-core machine the threaded BLAS is two orders of magnitude
+    slower for these small problems).
 
     Parameters
     ----------
@@ -80,95 +82,57 @@ def _certify(design, assumptions: Assumptions | None = None, starts: int = 10) -
     -------
     Certificate
         ``passed`` is True only when every check passes. Radii are inf where a theorem's conditions fail.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> cert = certify(pendulum_design(), starts=2)
+    >>> cert.passed, cert.failed()
+    (True, [])
     """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _certify(design, assumptions, starts)
+
+
+def _certify(design, assumptions: Assumptions | None, starts: int) -> Certificate:
     t0 = time.perf_counter()
     asm = compute_assumptions(design) if assumptions is None else assumptions
     g = design.gains
-    n = design.n
-    checks = [covered_by_proof(design)]
-    checks += assumption_checks(design, asm)
-
-    c_lyap, _ = lyapunov_check(g.A_s)
-    checks.append(c_lyap)
-    c_kyp, _, _ = kyp_check(g.A_o, g.b0, g.c)
-    checks.append(c_kyp)
-
-    # Theorem 1 (a)
-    c_gain, A_K = gain_condition(g.A_o, g.b, asm.K, asm.L_h)
-    checks.append(c_gain)
-    e0 = np.asarray(design.x0 - design.xhat0, float)
-    robust = robust_observer(A_K, g.b, asm.L_h, asm.delta_bar, e0, design.scenario.initial_radius) \
-        if c_gain.passed else None
-    checks.append(make_check(
-        "robust_observer_lmi", robust["alpha"] if robust else INF, 0.0, ">",
-        (f"(T8) feasible: a = {robust['a']:.4g}, mu = {robust['mu']:.4g}, delta_bar = {asm.delta_bar:.4g}, "
-         f"r_e = {robust['r_e']:.4g}") if robust else "(T8) not attempted or infeasible (gain condition fails)",
-        "(T8)", extra_ok=robust is not None))
-
-    # Theorem 1 (b)
-    filt = filter_gains(design)
-    ad_checks, ad_radii = adaptive_theorem(design, asm, robust, filt)
-    checks += ad_checks
-
-    # Lemma 2
-    horizon = 2 * design.timing.T
-    pred = None
-    if robust is not None:
-        pred = prediction_bound(g.A_s, g.b, asm.J_lo, asm.J_hi, horizon, asm.delta_bar, robust["P"], robust["level"])
-    checks.append(make_check(
-        "prediction_lognorm", pred["nu"] if pred else INF, INF, "<",
-        (f"(T13) weighted log norm nu = {pred['nu']:.4g} over the Jacobian box, r_p = {pred['r_p']:.4g} over "
-         f"2T = {horizon:g} s") if pred else "(T13) not available (observer bound missing) or infeasible",
-        "(T13)", extra_ok=pred is not None))
-
-    # Theorem 2
-    # Lambda Hurwitz and k > 0 (T15) hold for every design that can be built (settings validation)
-    ctl = design.controller
-    ctrl = controller_radius(design, asm, pred) if pred else None
-
-    box = _boxes(design, robust, pred, ctrl)
-    radii = {
-        "observer": robust["r_e"] if robust else INF,
-        "observer_all_time": robust["r_e_all"] if robust else INF,
-        "output": min(robust["y_e"], ad_radii["adaptive_output"]) if robust else INF,
-        "prediction": pred["r_p"] if pred else INF,
-        "sliding": ctrl["r_s"] if ctrl else INF,
-        "tracking": ctrl["r_track"] if ctrl else INF,
-        "adaptive_output": ad_radii["adaptive_output"],
-        "adaptive_weights": ad_radii["adaptive_weights"],
-    }
-    if ctrl and pred:
-        checks += saturation_checks(design, asm, ctrl, pred)
-    else:
-        checks.append(make_check("clip_inactive", INF, 0.0, ">", "no ultimate set (earlier condition failed)",
-                                 "(T18b)", extra_ok=False))
-        checks.append(make_check("saturation_inactive", INF, design.plant.u_max, "<",
-                                 "no ultimate set (earlier condition failed)", "(T18a)", extra_ok=False))
-    checks += containment_checks(design, radii, box)
-    checks += discrete_checks(design, asm, filt)
-    checks.append(observer_counterexample(design, robust, starts=starts))
-    if ctrl and pred:
-        checks.append(controller_counterexample(design, asm, ctrl, pred, starts=starts))
-    else:
-        checks.append(make_check("counterexample_controller", INF, 0.0, "<=", "no controller radius to test",
-                                 "(T20)", extra_ok=False))
+    checks = [covered_by_proof(design)]                                         # (T0)
+    checks += assumption_checks(design, asm)                                    # (T2b), (T3)
+    checks.append(lyapunov_check(g.A_s)[0])                                     # (T1)
+    checks.append(kyp_check(g.A_o, g.b0, g.c)[0])                               # (T5), Lemma 1
+    observer_checks, observer = theorem1a_observer(design, asm)                 # (T7)-(T9)
+    checks += observer_checks
+    filt = filter_gains(design)                                                 # (T11a), (T12)
+    adaptive_checks, adaptive = theorem1b_adaptive(design, asm, observer, filt)  # (T10)-(T12)
+    checks += adaptive_checks
+    prediction_check, prediction = lemma2_prediction(design, asm, observer)     # (T13), (T14)
+    checks.append(prediction_check)
+    tracking = theorem2_tracking(design, asm, prediction)                      # (T15), (T16)
+    checks += saturation_checks(design, asm, tracking, prediction)              # (T18)
+    radii = certified_radii(observer, prediction, tracking, adaptive)
+    checks += containment_checks(design, error_boxes(design, observer, prediction, tracking))  # (T17)
+    checks += discrete_checks(design, asm, filt)                                # (T19)
+    checks.append(observer_counterexample(design, observer, starts=starts))     # (T20)
+    checks.append(controller_counterexample(design, tracking, prediction, starts=starts))
     # every radius finite is part of the verdict through the checks above
-    from ncskit.design.closed_loop import controller_layout
-
     sl = controller_layout(design).slice("xi_hat")
-    passed = all(c.passed for c in checks)
+    ctl = design.controller
     constants = {
         "assumptions": {k: v for k, v in asm.to_dict().items() if k != "W_star"},
         "delta_bar": asm.delta_bar,
-        "filter": filt,
-        "robust": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in (robust or {}).items()},
-        "prediction": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in (pred or {}).items()},
-        "controller": ctrl or {},
+        "filter": jsonable_fields(filt),
+        "robust": jsonable_fields(observer) if observer else {},
+        "prediction": jsonable_fields(prediction) if prediction else {},
+        "controller": jsonable_fields(tracking) if tracking else {},
         "tracking_gain": tracking_gain(ctl.lam, ctl.k).tolist(),
-        "adaptive": ad_radii,
+        "adaptive": jsonable_fields(adaptive),
     }
     return Certificate(
-        design_hash=design.hash, passed=passed, checks=checks, radii=radii,
-        alpha=robust["alpha"] if robust else 0.0, beta=robust["beta"] if robust else INF,
-        P=robust["P"] if robust else np.full((n, n), np.nan), xi_hat_slice=(sl.start, sl.stop),
+        design_hash=design.hash, passed=all(c.passed for c in checks), checks=checks, radii=radii,
+        alpha=observer.alpha if observer else 0.0, beta=observer.beta if observer else math.inf,
+        P=observer.P if observer else np.full((design.n, design.n), np.nan), xi_hat_slice=(sl.start, sl.stop),
         constants=constants, wall_time=time.perf_counter() - t0)

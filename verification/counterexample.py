@@ -11,29 +11,22 @@ import math
 import casadi as ca
 import numpy as np
 
+from ncskit.design.model import regressor
+
 from .assumptions import weight_parts
-from .checks import make_check
-from .controller import _phase_ref, control_law_sx
+from .checks import Check, make_check
 from .optimize import maximize
+from .symbolic import control_law, projection_set_constraints, reference_at_phase
 
 __all__ = ["observer_counterexample", "controller_counterexample"]
 
 
 def _model_h(design, x, v, W):
-    from ncskit.design.model import regressor
-
+    """h_hat(x, v; W) = g_c v + W^T psi(x, v), the code's NN model of h."""
     return design.adaptation.g_c * v + ca.dot(W, regressor(design, x, v))
 
 
-def _set_constraint(design, W):
-    ad = design.adaptation
-    W0 = design.prior
-    if ad.projection == "ball":
-        return [ca.sumsqr(W - ca.DM(W0)) - ad.radius**2]
-    return []
-
-
-def _observer_starts(design, robust, starts, seed, lo, hi):
+def _observer_starts(design, observer, starts, seed, lo, hi):
     """Starts where a violation would live: xi at the points of largest model error |h - h_hat(W0)| on a
     coarse grid (and random points), v = +-U, d = +-b_d, W = W0, and e = xi - xi_hat on the boundary of the
     claimed ultimate ellipsoid e^T P e = level, scaled by 0.5 .. 2."""
@@ -55,7 +48,7 @@ def _observer_starts(design, robust, starts, seed, lo, hi):
         errs.append(f0 + g * v - hh)
     E = np.stack(errs, axis=1)                      # (N, 2)
     top = np.argsort(np.max(np.abs(E), axis=1))[-max(1, starts // 2):]
-    L = np.linalg.cholesky(np.linalg.inv(robust["P"]))
+    L = np.linalg.cholesky(np.linalg.inv(observer.P))
     S = []
     for k in range(starts):
         j = top[k % len(top)] if k < starts // 2 + starts % 2 else rng.integers(X.shape[0])
@@ -65,23 +58,39 @@ def _observer_starts(design, robust, starts, seed, lo, hi):
         d = plant.b_d * np.sign(E[j, iv]) if E[j, iv] != 0 else plant.b_d
         u = rng.standard_normal(n)
         u /= np.linalg.norm(u)
-        e = math.sqrt(robust["level"]) * rng.uniform(0.5, 2.0) * (L @ u)
+        e = math.sqrt(observer.level) * rng.uniform(0.5, 2.0) * (L @ u)
         S.append(np.concatenate([xi, xi - e, [v, d], W0]))
     return np.array(S)
 
 
-def observer_counterexample(design, robust, starts: int = 10, seed: int = 1):
-    """Search for V_e' + alpha V_e - beta > 0 with V_e = e^T P e, e = xi - xi_hat (T9), over
-    xi, xi_hat in Omega, |v| <= U, |d| <= b_d, W in the projection set."""
+def observer_counterexample(design, observer, starts: int = 10, seed: int = 1) -> Check:
+    """Check ``counterexample_observer`` (T20): search for V_e' + alpha V_e - beta > 0 with V_e = e^T P e,
+    e = xi - xi_hat (T9), over xi, xi_hat in Omega, |v| <= U, |d| <= b_d, W in the projection set.
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+    observer : ObserverBound or None
+        The claimed P, alpha, beta of Theorem 1 (a); the check fails without one.
+    starts : int
+        IPOPT starts.
+    seed : int
+        Seed of the random starts.
+
+    Returns
+    -------
+    Check
+        Passes when the largest value found is <= 0; otherwise it reports the point.
+    """
     n, p = design.n, design.regressor_size
     plant = design.plant
     g = design.gains
     W0 = design.prior
     ad = design.adaptation
-    if robust is None:
+    if observer is None:
         return make_check("counterexample_observer", math.nan, 0.0, "<=",
                           "no robust-observer certificate to test (T8 infeasible)", "(T20)", extra_ok=False)
-    P, alpha, beta = robust["P"], robust["alpha"], robust["beta"]
+    P, alpha, beta = observer.P, observer.alpha, observer.beta
     xi = ca.SX.sym("xi", n)
     xh = ca.SX.sym("xh", n)
     v = ca.SX.sym("v")
@@ -96,10 +105,9 @@ def observer_counterexample(design, robust, starts: int = 10, seed: int = 1):
     obj = 2 * ca.mtimes([e.T, Pd, edot]) + alpha * ca.mtimes([e.T, Pd, e]) - beta
     lo = np.concatenate([plant.omega.lo, plant.omega.lo, [-plant.u_max, -plant.b_d], W0 - ad.radius])
     hi = np.concatenate([plant.omega.hi, plant.omega.hi, [plant.u_max, plant.b_d], W0 + ad.radius])
-    S = _observer_starts(design, robust, starts, seed, lo, hi)
-    cons = _set_constraint(design, W)
-    best, zb = maximize(z, obj, lo, hi, S, ca.vertcat(*cons) if cons else None,
-                        np.zeros(len(cons)) if cons else None)
+    S = _observer_starts(design, observer, starts, seed, lo, hi)
+    cons = projection_set_constraints(design, W)
+    best, zb = maximize(z, obj, lo, hi, S, ca.vertcat(*cons) if cons else None, np.zeros(len(cons)) if cons else None)
     point = {} if zb is None else {"xi": zb[:n].tolist(), "xi_hat": zb[n:2 * n].tolist(), "v": float(zb[2 * n]),
                                    "d": float(zb[2 * n + 1])}
     ok = best <= 0
@@ -109,16 +117,38 @@ def observer_counterexample(design, robust, starts: int = 10, seed: int = 1):
         + ("" if ok else f" > 0: counterexample at {point}"), "(T20)", data={"point": point})
 
 
-def controller_counterexample(design, asm, ctrl, pred, starts: int = 10, seed: int = 2):
-    """Search for V_s' + k V_s - B^2/k > 0, V_s = s_chi^2, s_chi = Lambda^T (x(t+T) - x_d) (T15), with
-    x(t+T) in Omega, ||e_p||_P <= r_pP, x_p = x(t+T) - e_p in Omega, W in the set, |u_raw| <= u_max (the
-    region where Theorem 2 claims the inequality), and the code's clipped control law."""
+def controller_counterexample(design, tracking, prediction, starts: int = 10, seed: int = 2) -> Check:
+    """Check ``counterexample_controller`` (T20): search for V_s' + k V_s - B^2/k > 0, V_s = s_chi^2,
+    s_chi = Lambda^T (x(t+T) - x_d) (T15), with x(t+T) in Omega, ||e_p||_P <= r_pP, x_p = x(t+T) - e_p in Omega,
+    W in the set, |u_raw| <= u_max (the region where Theorem 2 claims the inequality), and the code's clipped
+    control law.
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+    tracking : TrackingBound or None
+        Theorem 2 (its bracket bound B); the check fails without one.
+    prediction : PredictionBound or None
+        Lemma 2 (the e_p ellipsoid); the check fails without one.
+    starts : int
+        IPOPT starts.
+    seed : int
+        Seed of the random starts.
+
+    Returns
+    -------
+    Check
+        Passes when the largest value found is <= 0; otherwise it reports the point.
+    """
     n, p = design.n, design.regressor_size
     plant = design.plant
     ctl = design.controller
     W0 = design.prior
     ad = design.adaptation
-    if not (np.isfinite(ctrl["r_s"]) and np.isfinite(pred["r_pP"])):
+    if tracking is None or prediction is None:
+        return make_check("counterexample_controller", math.inf, 0.0, "<=", "no controller radius to test",
+                          "(T20)", extra_ok=False)
+    if not (np.isfinite(tracking.r_s) and np.isfinite(prediction.r_pP)):
         return make_check("counterexample_controller", math.nan, 0.0, "<=", "no finite controller radius to test",
                           "(T20)", extra_ok=False)
     chi = ca.SX.sym("chi", n)
@@ -127,20 +157,20 @@ def controller_counterexample(design, asm, ctrl, pred, starts: int = 10, seed: i
     d = ca.SX.sym("d")
     W = ca.SX.sym("W", p)
     z = ca.vertcat(chi, ep, phi, d, W)
-    r = _phase_ref(design, phi)
+    r = reference_at_phase(design, phi)
     x_p = chi - ep
-    u, u_raw, *_ = control_law_sx(design, x_p, r, W)
+    u, u_raw, *_ = control_law(design, x_p, r, W)
     Lam = ctl.Lambda
     s = sum(Lam[i] * (chi[i] - r[i]) for i in range(n))
     sdot = sum(ctl.lam[i] * (chi[i + 1] - r[i + 1]) for i in range(n - 1)) + plant.f(chi) + plant.g(chi) * u + d - r[n]
-    B = ctrl["bracket"]
+    B = tracking.bracket
     obj = 2 * s * sdot + ctl.k * s**2 - B**2 / ctl.k
-    Pp = ca.DM(pred["P"])
-    cons = [ca.mtimes([ep.T, Pp, ep]) - pred["r_pP"] ** 2]
+    Pp = ca.DM(prediction.P)
+    cons = [ca.mtimes([ep.T, Pp, ep]) - prediction.r_pP ** 2]
     cons += [x_p[i] - plant.omega.hi[i] for i in range(n)] + [plant.omega.lo[i] - x_p[i] for i in range(n)]
-    cons += _set_constraint(design, W)
+    cons += projection_set_constraints(design, W)
     cons += [u_raw**2 - plant.u_max**2]  # the inequality is claimed where the saturation is inactive (T15)
-    rp = pred["r_p"]
+    rp = prediction.r_p
     lo = np.concatenate([plant.omega.lo, -np.full(n, rp), [0.0, -plant.b_d], W0 - ad.radius])
     hi = np.concatenate([plant.omega.hi, np.full(n, rp), [2 * math.pi, plant.b_d], W0 + ad.radius])
     rng = np.random.default_rng(seed)

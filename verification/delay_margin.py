@@ -6,7 +6,22 @@ __all__ = ["certified_delay_margin", "bisect_largest"]
 
 def bisect_largest(ok, lo: int, hi: int) -> int:
     """Largest integer j in [lo, hi) with ``ok(j)``, by bisection, given that ``ok(lo)`` holds (or lo is a
-    sentinel below every candidate), ``ok(hi)`` fails and ``ok`` is monotone (true, then false)."""
+    sentinel below every candidate), ``ok(hi)`` fails and ``ok`` is monotone (true, then false).
+
+    Parameters
+    ----------
+    ok : callable int -> bool
+    lo, hi : int
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> bisect_largest(lambda j: j <= 7, 1, 40)
+    7
+    """
     while hi - lo > 1:
         mid = (lo + hi) // 2
         if ok(mid):
@@ -21,7 +36,20 @@ def certified_delay_margin(design, T_max: float | None = None, starts: int = 4) 
 
     Assumes the checks are monotone in T (the prediction horizon 2T enters through e^{2 nu T}); each probe is a
     full ``certify`` at that T with the rollout sub-steps set to 2m (one sample each) when the design's value no
-    longer divides 2m. Returns 0.0 when even T = h fails.
+    longer divides 2m.
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+    T_max : float, optional
+        Upper end of the search (default 4 max(T, h)).
+    starts : int
+        IPOPT starts per counterexample search of each probe.
+
+    Returns
+    -------
+    float
+        The delay margin in seconds; 0.0 when even T = h fails.
     """
     from .certifier import certify
 

@@ -49,8 +49,8 @@ def discrete_checks(design, asm, filt) -> list:
     design : ncskit.design.Design
     asm : Assumptions
         (Its ``psi_sup``.)
-    filt : dict
-        The filter gains (its ``"N1"``).
+    filt : FilterGains
+        (Its ``N1``.)
 
     Returns
     -------
@@ -74,7 +74,7 @@ def discrete_checks(design, asm, filt) -> list:
     lk = t.h * ad.sigma * ad.gamma
     out.append(make_check("discrete_leakage", lk, 1.0, "<",
                           f"h sigma lambda_max(Gamma) = {lk:.4g}", "(T19c)"))
-    psi_f = filt["N1"] * asm.psi_sup
+    psi_f = filt.N1 * asm.psi_sup
     step = t.h * ad.gamma * psi_f**2
     out.append(make_check("discrete_gradient_step", step, 1.0, "<",
                           f"h lambda_max(Gamma) sup||psi_f||^2 = {step:.4g} (psi_f_sup = {psi_f:.4g})", "(T19d)"))

@@ -16,9 +16,26 @@ def kyp_check(A_o: np.ndarray, b0: np.ndarray, c: np.ndarray):
     The verdict uses numpy eigenvalues of the returned P and Q = -(A_o^T P + P A_o) and the
     residual ||P b0 - c||, never the solver status alone.
 
+    Parameters
+    ----------
+    A_o : (n, n) ndarray
+        The observer matrix.
+    b0 : (n,) ndarray
+        The vector of Lemma 1.
+    c : (n,) ndarray
+        Output vector.
+
     Returns
     -------
-    (Check ``kyp_lemma1``, P, Q)
+    (Check, P, Q)
+        The check ``kyp_lemma1`` and the matrices (nan when infeasible).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> g = pendulum_design().gains
+    >>> kyp_check(g.A_o, g.b0, g.c)[0].passed
+    True
     """
     n = A_o.shape[0]
     P = cp.Variable((n, n), symmetric=True)

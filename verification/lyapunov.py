@@ -14,9 +14,23 @@ __all__ = ["lyapunov_check"]
 def lyapunov_check(A_s: np.ndarray, Q: np.ndarray | None = None):
     """Solve (T1) for P_s with cvxpy; re-compute the residual and eigenvalues with numpy/scipy.
 
+    Parameters
+    ----------
+    A_s : (n, n) ndarray
+        The companion matrix of the model poles.
+    Q : (n, n) ndarray, optional
+        Right-hand side (default I).
+
     Returns
     -------
-    Check ``lyapunov_eq4`` (value = lambda_min(P_s), threshold 0) and the solution P_s.
+    (Check, P_s)
+        The check ``lyapunov_eq4`` (value = lambda_min(P_s), threshold 0) and the solution P_s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lyapunov_check(np.array([[0.0, 1.0], [-4.0, -4.0]]))[0].passed
+    True
     """
     n = A_s.shape[0]
     Q = np.eye(n) if Q is None else np.asarray(Q, float)

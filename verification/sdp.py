@@ -10,7 +10,17 @@ __all__ = ["solve", "sym", "max_eig", "min_eig"]
 
 
 def solve(problem: cp.Problem) -> str:
-    """Solve with Clarabel, fall back to SCS; return the status (never trusted alone: callers re-check)."""
+    """Solve with Clarabel, fall back to SCS; return the status (never trusted alone: callers re-check).
+
+    Parameters
+    ----------
+    problem : cvxpy.Problem
+
+    Returns
+    -------
+    str
+        The cvxpy status of the last attempt.
+    """
     for solver, kw in (("CLARABEL", {}), ("SCS", {"eps": 1e-9, "max_iters": 20000})):
         try:
             with warnings.catch_warnings():
@@ -25,14 +35,58 @@ def solve(problem: cp.Problem) -> str:
 
 
 def sym(M) -> np.ndarray:
+    """The symmetric part (M + M^T) / 2.
+
+    Parameters
+    ----------
+    M : (n, n) array_like
+
+    Returns
+    -------
+    ndarray
+
+    Examples
+    --------
+    >>> sym([[0.0, 2.0], [0.0, 0.0]]).tolist()
+    [[0.0, 1.0], [1.0, 0.0]]
+    """
     M = np.asarray(M, dtype=float)
     return 0.5 * (M + M.T)
 
 
 def max_eig(M) -> float:
-    """Largest eigenvalue of the symmetric part (numpy re-check)."""
+    """Largest eigenvalue of the symmetric part (numpy re-check).
+
+    Parameters
+    ----------
+    M : (n, n) array_like
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> max_eig([[1.0, 0.0], [0.0, 3.0]])
+    3.0
+    """
     return float(np.max(np.linalg.eigvalsh(sym(M))))
 
 
 def min_eig(M) -> float:
+    """Smallest eigenvalue of the symmetric part (numpy re-check).
+
+    Parameters
+    ----------
+    M : (n, n) array_like
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> min_eig([[1.0, 0.0], [0.0, 3.0]])
+    1.0
+    """
     return float(np.min(np.linalg.eigvalsh(sym(M))))

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ncskit.verification import CERTIFICATE_FORMAT, Certificate
+from ncskit.verification import CERTIFICATE_FORMAT, ERROR_RADII, Certificate
 
 
 def test_every_check_passes(cert):
@@ -18,7 +18,7 @@ def test_every_check_passes(cert):
 
 
 def test_radii_finite_and_inside_omega(cert, pendulum):
-    for key in ("observer", "prediction", "tracking"):
+    for key in ERROR_RADII:
         assert math.isfinite(cert.radii[key]) and cert.radii[key] > 0
     room = cert.check("containment_ultimate").data["room"]
     need = cert.check("containment_ultimate").data["need"]

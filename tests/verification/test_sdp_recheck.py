@@ -95,7 +95,7 @@ def test_adaptive_lmi_numpy(pendulum, cert):
 
 
 def test_l1_gain_closed_form():
-    from ncskit.verification.controller import tracking_gain
+    from ncskit.verification.tracking import tracking_gain
     from ncskit.verification.filters import l1_gain
 
     # 1/(s+20): L1 = 1/20

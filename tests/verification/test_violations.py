@@ -120,13 +120,14 @@ def test_discrete_filter_unstable():
     from types import SimpleNamespace
 
     from ncskit.design import design_observer
+    from ncskit.verification import FilterGains
     from ncskit.verification.discrete import discrete_checks
 
     gains = design_observer(np.array([1.0, 0.2, 0.01]), [-2500.0], 10.0)
     design = SimpleNamespace(gains=gains, n=2, timing=SimpleNamespace(h=1e-3, rk4_substeps=1),
                              adaptation=SimpleNamespace(sigma=1e-2, gamma=1.0))
     asm = SimpleNamespace(psi_sup=1.0)
-    checks = {c.name: c for c in discrete_checks(design, asm, {"N1": 1 / 2500})}
+    checks = {c.name: c for c in discrete_checks(design, asm, FilterGains(N1=1 / 2500, Z1=0.0, C1=0.0))}
     assert not checks["discrete_filter_stable"].passed
     assert checks["discrete_filter_stable"].value == pytest.approx(1.5)
 

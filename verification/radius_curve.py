@@ -1,13 +1,25 @@
-"""Radii as a function of the ball radius rho (the prior-knowledge curve, DESIGN 3)."""
+"""``radius_curve``: the certified radii as a function of the projection radius rho (the prior-knowledge curve)."""
 from __future__ import annotations
 
 __all__ = ["radius_curve"]
 
 
 def radius_curve(design, rhos, starts: int = 2) -> list[dict]:
-    """For each rho: certify the design with ``adaptation.radius = rho`` (ball around the same prior).
+    """For each rho: certify the design with ``adaptation.radius = rho`` (a ball around the same prior).
 
-    Returns a list of ``{"rho", "passed", "failed", "eps_bar", "delta_bar", **radii}``.
+    Parameters
+    ----------
+    design : ncskit.design.Design
+    rhos : iterable of float
+        The ball radii rho.
+    starts : int
+        IPOPT starts per counterexample search.
+
+    Returns
+    -------
+    list of dict
+        One ``{"rho", "passed", "failed", "eps_bar", "delta_bar", **radii}`` per rho (``failed``: the names of the
+        failed checks).
     """
     from .certifier import certify
 
