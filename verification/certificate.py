@@ -60,8 +60,8 @@ class Certificate:
         In the order of docs/theory.md.
     radii : dict
         "observer" (||x(t-T) - xi_hat(t)||), "prediction" (||x(t+T) - x_p(t)||), "tracking"
-        (||x(t) - x_d(t-T)||), plus "output" (|y~|), "sliding" (|s|), "adaptive_output", "adaptive_weights";
-        inf where the theorem's conditions fail.
+        (||x(t) - x_d(t-T)||) (the ``ERROR_RADII``), plus "observer_all_time" (T9b), "output" (|y~|),
+        "sliding" (|s|), "adaptive_output", "adaptive_weights"; inf where the theorem's conditions fail.
     alpha, beta : float
         V' <= -alpha V + beta for V = lyapunov(...) (Theorem 1a, (T9)).
     P : ndarray
