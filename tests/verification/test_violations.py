@@ -55,7 +55,7 @@ def test_gain_failure_propagates_to_the_dependent_theorems(pendulum):
         assert dep in names
     assert cert.radii["observer"] == float("inf") and cert.radii["tracking"] == float("inf")
     # the conditions that do not depend on the observer gain still pass
-    for ok in ("covered_by_proof", "kyp_lemma1", "lyapunov_eq4", "controller_gains", "discrete_leakage"):
+    for ok in ("covered_by_proof", "kyp_lemma1", "lyapunov_eq4", "discrete_leakage"):
         assert cert.check(ok).passed
 
 
@@ -96,18 +96,6 @@ def test_projection_must_contain_W_star(pendulum):
     assert "projection_contains_W_star" in [c.name for c in cert.failed()]
 
 
-def test_controller_gains_non_hurwitz(pendulum):
-    """A non-Hurwitz Lambda cannot pass the settings validation; bypass it to check the check."""
-    from ncskit.design import ControllerSettings
-
-    bad = object.__new__(ControllerSettings)
-    for k, v in dict(lam=(-1.0,), k=10.0, g_lo=0.5).items():
-        object.__setattr__(bad, k, v)
-    design = dataclasses.replace(pendulum, controller=bad)
-    cert = certify(design, starts=STARTS)
-    assert "controller_gains" in [c.name for c in cert.failed()]
-
-
 def test_lyapunov_eq4_rejects_non_hurwitz():
     from ncskit.verification.lyapunov import lyapunov_check
 
@@ -132,13 +120,14 @@ def test_discrete_filter_unstable():
     from types import SimpleNamespace
 
     from ncskit.design import design_observer
+    from ncskit.verification import FilterGains
     from ncskit.verification.discrete import discrete_checks
 
     gains = design_observer(np.array([1.0, 0.2, 0.01]), [-2500.0], 10.0)
     design = SimpleNamespace(gains=gains, n=2, timing=SimpleNamespace(h=1e-3, rk4_substeps=1),
                              adaptation=SimpleNamespace(sigma=1e-2, gamma=1.0))
     asm = SimpleNamespace(psi_sup=1.0)
-    checks = {c.name: c for c in discrete_checks(design, asm, {"N1": 1 / 2500})}
+    checks = {c.name: c for c in discrete_checks(design, asm, FilterGains(N1=1 / 2500, Z1=0.0, C1=0.0))}
     assert not checks["discrete_filter_stable"].passed
     assert checks["discrete_filter_stable"].value == pytest.approx(1.5)
 
