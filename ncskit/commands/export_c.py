@@ -16,7 +16,7 @@ def run(args) -> int:
         0 on success (errors raise ``ValueError``/``FileExistsError``, which ``ncskit.cli`` reports).
     """
     from ncskit.design import load_design, pendulum_design
-    from ncskit.design.codegen import export_c
+    from ncskit.export import export_c
 
     design = load_design(args.design) if args.design else pendulum_design()
     result = export_c(
@@ -38,8 +38,6 @@ def run(args) -> int:
               f"({dg.source})")
     else:
         print(f"  certificate: none, {dg.source}; the header says NCS_CERT_PRESENT 0")
-    for note in result.notes:
-        print(f"  note: {note}")
     print(f"  wrote {len(result.files)} files to {result.directory}: " + ", ".join(result.files))
     print(f"  build: make -C {result.directory}   (or cmake -S {result.directory} -B {result.directory}/build)")
     return 0

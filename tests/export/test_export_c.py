@@ -1,4 +1,4 @@
-"""The C export (issue 5): strict builds, agreement with the Python/CasADi loop, sanitizers, make/CMake, float.
+"""The C export: strict builds, agreement with the Python/CasADi loop, sanitizers, make/CMake, float.
 
 Everything is compiled once per module (fixtures); the expensive piece is the pendulum rollout at m = 50
 (controller.c is about 14 000 operations). The Python reference is ``loop_rollout`` driven by a reference
@@ -28,8 +28,10 @@ from ncskit.design import (
     pendulum_design,
     plant_step,
 )
-from ncskit.design import codegen
-from ncskit.design.codegen import EXPORT_FILES, FLOAT_ACCURACY, export_c
+from ncskit.export import EXPORT_FILES, FLOAT_ACCURACY, export_c, fresh_state_ranges, generated_controller_function
+from ncskit.export import digest as digest_module
+from ncskit.export.digest import certificate_digest
+from ncskit.verification import Certificate, Check, certify
 
 HERE = Path(__file__).parent
 GCC = shutil.which("gcc")
@@ -42,22 +44,12 @@ SOURCES = ("controller.c", "ncs_controller.c", "plant.c", "main.c")
 pytestmark = pytest.mark.skipif(GCC is None, reason="gcc not installed: the C export tests need a C compiler")
 
 
-class FakeCertificate:
-    """A test double shaped like the contract's Certificate (design_hash, passed, radii, digest())."""
-
-    def __init__(self, design_hash, passed=True, radii=None):
-        self.design_hash = design_hash
-        self.passed = passed
-        self.radii = {"observer": 0.0125, "prediction": 0.03, "tracking": math.inf} if radii is None else radii
-        self.checks = []
-
-    def digest(self):
-        return {"design_hash": self.design_hash, "passed": self.passed, "radii": dict(self.radii)}
-
-    def to_json(self):
-        return json.dumps({"format": "ncskit-certificate/1", "design_hash": self.design_hash, "passed": self.passed,
-                           "radii": {k: (v if math.isfinite(v) else "inf") for k, v in self.radii.items()},
-                           "checks": [{"name": "gain", "passed": self.passed, "value": 1.0, "threshold": 2.0}]})
+def made_up_certificate(design_hash, passed=True, radii=None) -> Certificate:
+    """A Certificate with made-up numbers (no solver run): what the export reads from one is under test."""
+    radii = {"observer": 0.0125, "prediction": 0.03, "tracking": math.inf} if radii is None else radii
+    check = Check("gain", passed, 1.0 if passed else 3.0, 2.0, "made up for the export tests", "(none)")
+    return Certificate(design_hash=design_hash, passed=passed, checks=[check], radii=radii, alpha=1.0, beta=0.0,
+                       P=np.eye(2), xi_hat_slice=(0, 2))
 
 
 def _run(cmd, cwd=None, timeout=120, **kw):
@@ -105,7 +97,7 @@ def design():
 def exported(tmp_path_factory, design):
     """The double export of the pendulum design, with a contract-shaped certificate (one radius inf)."""
     out = tmp_path_factory.mktemp("export_double")
-    return export_c(design, out, certificate=FakeCertificate(design.hash), compute_certificate=False)
+    return export_c(design, out, certificate=made_up_certificate(design.hash), compute_certificate=False)
 
 
 @pytest.fixture(scope="module")
@@ -174,7 +166,7 @@ def test_fresh_state_ranges_are_the_computed_entries(design, kind):
     want = set(range(lay.slice("W").stop)) | {lay.slice("ubuf").start}  # xi_hat, zeta, W and the new u
     if kind == "smith":
         want |= set(range(lay.slice("zbuf").start, lay.slice("zbuf").start + n))  # the new model state z_k
-    got = codegen.fresh_state_ranges(codegen.generated_controller_function(d))
+    got = fresh_state_ranges(generated_controller_function(d))
     assert {i for a, b in got for i in range(a, a + b)} == want and m > 0
     assert all(a + b < c for (a, b), (c, _) in zip(got, got[1:]))  # sorted, disjoint, merged
 
@@ -374,63 +366,67 @@ def test_plain_make_and_cmake(small_export):
 # certificate handling and output directory (no compiler needed, but cheap)
 def test_certificate_of_another_design_is_refused(tmp_path, design):
     with pytest.raises(ValueError, match="another design"):
-        export_c(design, tmp_path / "x", certificate=FakeCertificate("0" * 64), compute_certificate=False)
+        export_c(design, tmp_path / "x", certificate=made_up_certificate("0" * 64), compute_certificate=False)
     assert not (tmp_path / "x" / "controller.c").exists()
 
 
-def test_certificate_json_file(tmp_path, design, monkeypatch):
-    """--certificate FILE with the contract's JSON (parsed by ncskit when verification has no Certificate)."""
-    monkeypatch.setattr(codegen, "_verification_api", lambda: (None, None))
+def test_certificate_json_file(tmp_path, design):
+    """--certificate FILE: Certificate.to_json read back through ncskit.verification."""
     good = tmp_path / "cert.json"
-    good.write_text(FakeCertificate(design.hash, passed=False).to_json())
-    dg = codegen.certificate_digest(design, good)
+    good.write_text(made_up_certificate(design.hash, passed=False).to_json())
+    dg = certificate_digest(design, good)
     assert dg.present and not dg.passed and dg.radii["observer"] == 0.0125 and math.isinf(dg.radii["tracking"])
+    assert dg.source == "file cert.json"
     bad = tmp_path / "other.json"
-    bad.write_text(FakeCertificate("f" * 64).to_json())
-    with pytest.raises(ValueError, match="another design"):
-        codegen.certificate_digest(design, bad)
+    bad.write_text(made_up_certificate("f" * 64).to_json())
+    with pytest.raises(ValueError, match="not for this design"):
+        certificate_digest(design, bad)
     with pytest.raises(ValueError, match="no such file"):
-        codegen.certificate_digest(design, tmp_path / "missing.json")
+        certificate_digest(design, tmp_path / "missing.json")
+    truncated = tmp_path / "truncated.json"
+    data = json.loads(good.read_text())
+    del data["lyapunov"]
+    truncated.write_text(json.dumps(data))
+    with pytest.raises(ValueError, match="not an ncskit certificate"):
+        certificate_digest(design, truncated)
+    lacking = made_up_certificate(design.hash, radii={"observer": 0.1, "tracking": 0.2})
+    with pytest.raises(ValueError, match="radii lack 'prediction'"):
+        certificate_digest(design, lacking)
 
 
-def test_certificate_computed_when_certify_exists(design, monkeypatch):
+def test_certificate_computed_when_none_given(design, monkeypatch):
     calls = []
 
-    def fake_certify(d, assumptions=None):
+    def fake_certify(d):
         calls.append(d.hash)
-        return FakeCertificate(d.hash)
+        return made_up_certificate(d.hash)
 
-    monkeypatch.setattr(codegen, "_verification_api", lambda: (fake_certify, None))
-    dg = codegen.certificate_digest(design, None)
+    monkeypatch.setattr(digest_module, "certify", fake_certify)
+    dg = certificate_digest(design, None)
     assert calls == [design.hash] and dg.present and dg.passed and "certify" in dg.source
-    assert not codegen.certificate_digest(design, None, compute=False).present
-    monkeypatch.setattr(codegen, "_verification_api", lambda: (None, None))
-    assert not codegen.certificate_digest(design, None).present
+    assert not certificate_digest(design, None, compute=False).present and calls == [design.hash]
 
-    def broken_certify(d, assumptions=None):
+    def broken_certify(d):
         raise RuntimeError("solver failed")
 
-    monkeypatch.setattr(codegen, "_verification_api", lambda: (broken_certify, None))
+    monkeypatch.setattr(digest_module, "certify", broken_certify)
     with pytest.raises(ValueError, match="--no-certify"):
-        codegen.certificate_digest(design, None)
+        certificate_digest(design, None)
 
 
 @pytest.mark.slow
-def test_real_certificate_if_available(design, tmp_path):
-    """With the verification layer's certify (issue 3) in place, its certificate goes into the digest."""
-    certify, _ = codegen._verification_api()
-    if certify is None:
-        pytest.skip("ncskit.verification.certify not available yet; the contract is tested with a test double")
+def test_real_certificate(design, tmp_path):
+    """The verification layer's certificate goes into the digest, also through its JSON file."""
     cert = certify(design)
-    dg = codegen.certificate_digest(design, cert)
+    dg = certificate_digest(design, cert)
     assert dg.design_hash == design.hash and dg.passed == bool(cert.passed)
     assert set(("observer", "prediction", "tracking")) <= set(dg.radii)
     path = tmp_path / "cert.json"
     path.write_text(cert.to_json())
-    assert codegen.certificate_digest(design, path).radii == dg.radii  # --certificate FILE, parsed by verification
+    assert certificate_digest(design, path).radii == dg.radii  # --certificate FILE, parsed by verification
     other = design.with_(controller={"k": 11.0})
     with pytest.raises(ValueError):
-        codegen.certificate_digest(other, path)
+        certificate_digest(other, path)
     res = export_c(design, tmp_path / "c", certificate=cert)
     h = (tmp_path / "c" / "ncs_controller.h").read_text()
     assert re.search(r"#define NCS_CERT_PRESENT\s+1", h)
@@ -450,15 +446,14 @@ def test_refuses_to_overwrite_user_files(tmp_path, design):
     export_c(design, out, compute_certificate=False)  # its own files: no --force needed
 
 
-def test_cli(tmp_path, design, monkeypatch):
+def test_cli(tmp_path, design):
     from ncskit.cli import main
 
-    monkeypatch.setattr(codegen, "_verification_api", lambda: (None, None))  # the fake JSON, parsed by ncskit
     toml = tmp_path / "d.toml"
     toml.write_text(design.with_(timing={"T": 0.002}, predictor={"substeps": 4}).to_toml())
     assert main(["export-c", str(toml), "--out", str(tmp_path / "o"), "--no-certify", "--float"]) == 0
     assert "typedef float ncs_real;" in (tmp_path / "o" / "ncs_controller.h").read_text()
     cert = tmp_path / "wrong.json"
-    cert.write_text(FakeCertificate("a" * 64).to_json())
+    cert.write_text(made_up_certificate("a" * 64).to_json())
     assert main(["export-c", str(toml), "--out", str(tmp_path / "p"), "--certificate", str(cert)]) == 2
     assert main(["export-c", str(toml), "--out", str(tmp_path / "p"), "--certificate", str(tmp_path / "nope")]) == 2

@@ -1,0 +1,40 @@
+"""ncskit.export: the controller as self-contained code for other machines.
+
+``export_c(design, out)`` writes a C99 directory (CasADi-generated step, an allocation-free wrapper,
+an example loop, Makefile and CMake) that needs neither Python nor CasADi. The pieces:
+
+- ``digest``: which verified design the gains belong to (reads ``ncskit.verification``);
+- ``operations``: what the generated step computes (operation counts, fresh state entries);
+- ``header`` and ``initial_state``: the design's constants, layouts and initial state as C data;
+- ``render``: the template files of ``ncskit/export/templates`` with their named placeholders;
+- ``output_dir``: a directory that never overwrites files another program wrote.
+
+The layer sits above ``ncskit.simulation``: it may use design, verification and simulation, and
+only the command line uses it.
+"""
+from .c_export import EXPORT_FILES, HOST_TEMPLATES, REAL_TYPES, ExportResult, export_c, generated_controller_function
+from .digest import CertificateDigest, certificate_digest
+from .initial_state import InitialStateData, initial_state_data
+from .operations import fresh_state_ranges, operation_counts
+from .output_dir import OutputDir
+from .precision import FLOAT_ACCURACY
+from .render import render_template, template_names
+
+__all__ = [
+    "export_c",
+    "ExportResult",
+    "EXPORT_FILES",
+    "HOST_TEMPLATES",
+    "REAL_TYPES",
+    "FLOAT_ACCURACY",
+    "generated_controller_function",
+    "CertificateDigest",
+    "certificate_digest",
+    "InitialStateData",
+    "initial_state_data",
+    "operation_counts",
+    "fresh_state_ranges",
+    "OutputDir",
+    "render_template",
+    "template_names",
+]
