@@ -1,6 +1,7 @@
 """The loop rollout as compiled C: CasADi code generation, gcc, and an on-disk cache.
 
-``compiled_rollout(design)`` generates C for the design's ``loop_step`` with CasADi, appends a
+``compiled_rollout(design)`` generates C for the design's ``loop_step`` with CasADi
+(``ncskit.design.codegen.generate_c``, the code generator the C export uses too), appends a
 serial driver over K samples (``simulation/c/loop_driver.c``, CasADi's external-function API,
 the C size does not grow with K), compiles it with gcc into a shared library and loads it with
 ``casadi.external``. It computes what ``loop_step.mapaccum(K)`` computes (``rollout_function``,
@@ -21,6 +22,7 @@ floating-point rounding (no fast-math flags are used).
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import os
 import re
@@ -28,15 +30,18 @@ import shutil
 import subprocess
 import tempfile
 import time
+from collections import OrderedDict
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from ncskit.design.closed_loop import loop_step
+from ncskit.design.codegen import fill_placeholders, generate_c
 
 __all__ = ["compiled_rollout", "CompiledRollout", "CompiledLoop", "compiled_loop", "cache_dir", "compile_function",
-           "loop_function", "rollout_function", "prune_cache", "CFLAGS"]
+           "loop_function", "rollout_function", "prune_cache", "CFLAGS", "OPTIONAL_CFLAGS", "CACHE_MAX_AGE_DAYS",
+           "LOADED_LIBRARIES_MAX", "COMPILED_LOOPS_MAX"]
 
 CFLAGS = ("-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-fPIC", "-shared")
 """IEEE-preserving optimisation flags (no -ffast-math: NaN/inf of diverging runs stay visible; no FMA
@@ -64,11 +69,30 @@ def _cflags() -> tuple[str, ...]:
         _ACCEPTED[cc] = CFLAGS + tuple(ok)
     return _ACCEPTED[cc]
 
-_LOADED: dict[str, ca.Function] = {}
+LOADED_LIBRARIES_MAX = 64
+"""Loaded libraries (``casadi.external``) kept per process, least recently used dropped first."""
+
+COMPILED_LOOPS_MAX = 16
+"""``CompiledLoop`` objects kept per process by ``compiled_loop`` (one per design hash), LRU."""
 
 
 def cache_dir() -> Path:
-    """Root of the compiled-library cache ($NCSKIT_CACHE, else ~/.cache/ncskit)."""
+    """Root of the compiled-library cache.
+
+    Returns
+    -------
+    Path
+        ``$NCSKIT_CACHE`` when set (read at each call, so a test or a process can redirect it), else
+        ``~/.cache/ncskit``.
+
+    Examples
+    --------
+    >>> import os
+    >>> from unittest import mock
+    >>> with mock.patch.dict(os.environ, {"NCSKIT_CACHE": "/tmp/ncskit-cache-example"}):
+    ...     print(cache_dir())
+    /tmp/ncskit-cache-example
+    """
     root = os.environ.get("NCSKIT_CACHE")
     return Path(root) if root else Path.home() / ".cache" / "ncskit"
 
@@ -82,17 +106,7 @@ def _compiler() -> str:
 
 def _generate(fun: ca.Function) -> bytes:
     """CasADi's C for ``fun`` (no header), as bytes."""
-    with tempfile.TemporaryDirectory(prefix="ncskit-cg-") as tmp:
-        cname = f"{fun.name()}.c"
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            cg = ca.CodeGenerator(cname, {"with_header": False})
-            cg.add(fun)
-            cg.generate()
-        finally:
-            os.chdir(cwd)
-        return (Path(tmp) / cname).read_bytes()
+    return generate_c(fun)[f"{fun.name()}.c"].encode()
 
 
 def _cache_directory(directory: Path | None) -> Path:
@@ -153,11 +167,37 @@ CACHE_MAX_AGE_DAYS = 30.0
 
 
 def prune_cache(max_age_days: float = CACHE_MAX_AGE_DAYS, directory: Path | None = None, keep=()) -> list[Path]:
-    """Remove compiled libraries and their C sources not used for ``max_age_days``; returns what was removed.
+    """Remove compiled libraries and their C sources not used for ``max_age_days``.
 
     A library's modification time is refreshed each time it is loaded, so only libraries that no
     process has asked for in that time go (a process that has one loaded keeps its mapping).
-    Leftover partial files of interrupted compiles older than a day go as well.
+    Leftover partial files of interrupted compiles older than a day go as well. Only file names
+    this module writes are considered.
+
+    Parameters
+    ----------
+    max_age_days : float
+        Age (since last use) beyond which a library goes; finite and >= 0.
+    directory : Path, optional
+        Cache directory (default ``cache_dir() / "compiled"``).
+    keep : iterable of Path
+        Files never removed (the library just compiled).
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+
+    Raises
+    ------
+    ValueError
+        When ``max_age_days`` is negative or not finite.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> prune_cache(directory=Path(tempfile.mkdtemp()))
+    []
     """
     if not np.isfinite(max_age_days) or max_age_days < 0:
         raise ValueError(f"max_age_days = {max_age_days!r}: need a finite age >= 0")
@@ -184,12 +224,15 @@ def prune_cache(max_age_days: float = CACHE_MAX_AGE_DAYS, directory: Path | None
     return removed
 
 
+@functools.lru_cache(maxsize=LOADED_LIBRARIES_MAX)
+def _external(name: str, lib: str) -> ca.Function:
+    """``casadi.external`` of a cached library; the path names the full source (its hash), so it is the key."""
+    return ca.external(name, lib)
+
+
 def _load(name: str, source: bytes, key: str, directory: Path | None = None) -> ca.Function:
     """Compile ``source`` (C exporting the CasADi function ``name``) into the cache and load it."""
-    lib = str(_build(name, source, key, directory))
-    if lib not in _LOADED:
-        _LOADED[lib] = ca.external(name, lib)
-    return _LOADED[lib]
+    return _external(name, str(_build(name, source, key, directory)))
 
 
 def compile_function(fun: ca.Function, key: str, directory: Path | None = None) -> ca.Function:
@@ -198,10 +241,29 @@ def compile_function(fun: ca.Function, key: str, directory: Path | None = None) 
     Parameters
     ----------
     fun : casadi.Function
+        The function to compile (``ncskit.design.codegen.generate_c``).
     key : str
         Cache key prefix (for instance the design hash); the source hash is appended.
     directory : Path, optional
         Cache directory (default ``cache_dir() / "compiled"``).
+
+    Returns
+    -------
+    casadi.Function
+        The compiled library loaded with ``casadi.external``; same inputs, outputs and values as ``fun``.
+
+    Raises
+    ------
+    ValueError
+        When no C compiler is found or compilation fails.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> x = ca.SX.sym("x")
+    >>> f = compile_function(ca.Function("ncs_doc_twice", [x], [2 * x]), "doc", Path(tempfile.mkdtemp()))
+    >>> float(f(1.5))
+    3.0
     """
     return _load(fun.name(), _generate(fun), key, directory)
 
@@ -216,12 +278,10 @@ def _loop_source(step: ca.Function, key: str, K: int, with_states: bool) -> tupl
     step_name = f"ncs_step_{tag}"
     renamed = ca.Function(step_name, step.sx_in(), step.call(step.sx_in()))
     name = f"ncs_loop_{'s' if with_states else 'f'}{K}_{tag}"
-    template = _DRIVER.read_text()
     fields = {"NAME": name, "STEP": step_name, "S": step.size1_in(0), "NR": step.size1_in(1),
               "ND": step.size1_out(1), "K": K, "KS": K if with_states else 1, "ALL_STATES": int(bool(with_states))}
-    for field, value in fields.items():
-        template = template.replace(f"@{field}@", str(value))
-    return name, _generate(renamed) + b"\n" + template.encode()
+    driver = fill_placeholders(_DRIVER.read_text(), fields, "simulation/c/loop_driver.c")
+    return name, _generate(renamed) + b"\n" + driver.encode()
 
 
 def _check_step(step: ca.Function):
@@ -244,6 +304,7 @@ def loop_function(design, K: int = 1000, with_states: bool = False, directory: P
     Parameters
     ----------
     design : Design
+        The design whose loop is compiled (its hash keys the cache).
     K : int
         Samples per call.
     with_states : bool
@@ -253,6 +314,25 @@ def loop_function(design, K: int = 1000, with_states: bool = False, directory: P
     step, key : casadi.Function and str, optional
         Another step ``(state, ref, d) -> (state_next, diag)`` to drive (default the design's
         ``loop_step``) and a cache key naming it.
+
+    Returns
+    -------
+    casadi.Function
+        ``(state0, R, D) -> (states, diags)`` with R of shape (n+1, K) and D of shape (1, K).
+
+    Raises
+    ------
+    ValueError
+        When ``K`` is not an integer >= 1, or a custom step has no key or the wrong signature.
+
+    Examples
+    --------
+    >>> from ncskit.design import initial_loop_state, pendulum_design
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> f = loop_function(design, K=10)
+    >>> states, diags = f(initial_loop_state(design), np.zeros((3, 10)), np.zeros((1, 10)))
+    >>> states.shape, diags.shape[1]
+    ((152, 1), 10)
     """
     if int(K) != K or K < 1:
         raise ValueError(f"K = {K!r}: need an integer >= 1 samples per call")
@@ -279,10 +359,20 @@ class CompiledLoop:
     Parameters
     ----------
     design : Design
+        The design whose loop is compiled.
     step, key : casadi.Function and str, optional
         As in ``loop_function``.
     directory : Path, optional
         Cache directory.
+
+    Examples
+    --------
+    >>> from ncskit.design import initial_loop_state, pendulum_design
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> loop = CompiledLoop(design)
+    >>> final, diags = loop.run(initial_loop_state(design), np.zeros((3, 5)), np.zeros(5))
+    >>> final.shape, diags.shape[1]
+    ((152, 1), 5)
     """
 
     def __init__(self, design, step: ca.Function | None = None, key: str | None = None,
@@ -303,7 +393,39 @@ class CompiledLoop:
         self.size, self.n_ref, self.n_diag = step.size1_in(0), step.size1_in(1), step.size1_out(1)
 
     def run(self, state0, R, D, with_states: bool = False):
-        """``(states (size, N) or final state (size, 1), diags (n_diag, N))`` for R (n+1, N), D (N,)."""
+        """Run the loop for ``N = R.shape[1]`` samples.
+
+        Parameters
+        ----------
+        state0 : array_like
+            Loop state (``size`` entries).
+        R : array_like
+            Reference rows (y_d, ..., y_d^(n)), shape (n+1, N).
+        D : array_like
+            Disturbance samples, N entries.
+        with_states : bool
+            Return every state (``size x N``) instead of only the final one (``size x 1``).
+
+        Returns
+        -------
+        states : numpy.ndarray
+            (size, N) or (size, 1).
+        diags : numpy.ndarray
+            (n_diag, N), one column per sample (``diag_layout``).
+
+        Raises
+        ------
+        ValueError
+            When the shapes do not fit the loop.
+
+        Examples
+        --------
+        >>> from ncskit.design import initial_loop_state, pendulum_design
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+        >>> states, _ = compiled_loop(design).run(initial_loop_state(design), np.zeros((3, 4)), np.zeros(4), True)
+        >>> states.shape
+        (152, 4)
+        """
         R = np.asarray(R, dtype=float)
         N = R.shape[1]
         state0 = np.ascontiguousarray(np.asarray(state0, dtype=float).ravel())
@@ -321,14 +443,35 @@ class CompiledLoop:
         return states.T, diags.T
 
 
-_LOOPS: dict[str, CompiledLoop] = {}
+_LOOPS: OrderedDict[str, CompiledLoop] = OrderedDict()
 
 
 def compiled_loop(design) -> CompiledLoop:
-    """``CompiledLoop(design)``, kept per design hash in this process."""
-    if design.hash not in _LOOPS:
-        _LOOPS[design.hash] = CompiledLoop(design)
-    return _LOOPS[design.hash]
+    """``CompiledLoop(design)``, kept per design hash in this process (the ``COMPILED_LOOPS_MAX`` most recent).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    CompiledLoop
+        The same object for the same design hash while it stays among the most recently used.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> compiled_loop(design) is compiled_loop(design)
+    True
+    """
+    loop = _LOOPS.pop(design.hash, None)
+    if loop is None:
+        loop = CompiledLoop(design)
+    _LOOPS[design.hash] = loop  # most recent last
+    while len(_LOOPS) > COMPILED_LOOPS_MAX:
+        _LOOPS.popitem(last=False)
+    return loop
 
 
 class CompiledRollout:
@@ -339,11 +482,25 @@ class CompiledRollout:
     Parameters
     ----------
     design : Design
+        The design whose loop runs.
     steps : int
         Horizon N in samples.
     with_states : bool
         Return every loop state (``size x N``). With ``False`` only the final state is returned,
         as a single column.
+
+    Raises
+    ------
+    ValueError
+        When ``steps`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> from ncskit.design import initial_loop_state, pendulum_design
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> rollout = CompiledRollout(design, 3)
+    >>> rollout(initial_loop_state(design), np.zeros((3, 3)), np.zeros((1, 3)))[0].shape
+    (152, 3)
     """
 
     def __init__(self, design, steps: int, with_states: bool = True):
@@ -355,6 +512,7 @@ class CompiledRollout:
         self.loop = compiled_loop(design)
 
     def __call__(self, state0, R, D):
+        """``(states, diags)`` of the rollout from ``state0`` (see ``CompiledLoop.run``)."""
         R = np.atleast_2d(np.asarray(R, dtype=float))
         D = np.atleast_2d(np.asarray(D, dtype=float))
         if R.shape[1] != self.steps or D.shape[1] != self.steps:
@@ -369,10 +527,22 @@ def rollout_function(design, K: int, with_states: bool = True) -> ca.Function:
     Parameters
     ----------
     design : Design
+        The design whose ``loop_step`` is accumulated.
     K : int
         Samples per call.
     with_states : bool
         First output all K states (``size x K``) or only the last one (``size x 1``).
+
+    Returns
+    -------
+    casadi.Function
+        An MX Function evaluated by CasADi's virtual machine (the VM backend of the Monte Carlo).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> rollout_function(pendulum_design(), 4, with_states=False).name()
+    'ncs_rollout_f4'
     """
     step = loop_step(design)
     acc = step.mapaccum("ncs_acc", K)
@@ -386,5 +556,25 @@ def rollout_function(design, K: int, with_states: bool = True) -> ca.Function:
 
 
 def compiled_rollout(design, steps: int, with_states: bool = True) -> CompiledRollout:
-    """The loop over ``steps`` samples through compiled C (see ``CompiledRollout``)."""
+    """The loop over ``steps`` samples through compiled C.
+
+    Parameters
+    ----------
+    design : Design
+        The design whose loop runs.
+    steps : int
+        Horizon N in samples.
+    with_states : bool
+        Return every loop state, or only the final one.
+
+    Returns
+    -------
+    CompiledRollout
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> compiled_rollout(pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4}), 10).steps
+    10
+    """
     return CompiledRollout(design, steps, with_states)
