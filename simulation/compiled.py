@@ -512,7 +512,35 @@ class CompiledRollout:
         self.loop = compiled_loop(design)
 
     def __call__(self, state0, R, D):
-        """``(states, diags)`` of the rollout from ``state0`` (see ``CompiledLoop.run``)."""
+        """Run the rollout from ``state0``.
+
+        Parameters
+        ----------
+        state0 : array_like
+            Loop state.
+        R : array_like
+            Reference rows, shape (n+1, steps).
+        D : array_like
+            Disturbance samples, shape (1, steps).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(states, diags)`` as ``CompiledLoop.run`` returns them.
+
+        Raises
+        ------
+        ValueError
+            When R or D do not have ``steps`` columns.
+
+        Examples
+        --------
+        >>> from ncskit.design import initial_loop_state, pendulum_design
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+        >>> _, diags = compiled_rollout(design, 2)(initial_loop_state(design), np.zeros((3, 2)), np.zeros((1, 2)))
+        >>> diags.shape[1]
+        2
+        """
         R = np.atleast_2d(np.asarray(R, dtype=float))
         D = np.atleast_2d(np.asarray(D, dtype=float))
         if R.shape[1] != self.steps or D.shape[1] != self.steps:

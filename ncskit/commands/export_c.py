@@ -14,6 +14,16 @@ def run(args) -> int:
     -------
     int
         0 on success (errors raise ``ValueError``/``FileExistsError``, which ``ncskit.cli`` reports).
+
+    Examples
+    --------
+    >>> import argparse, contextlib, io, tempfile
+    >>> args = argparse.Namespace(design=None, out=tempfile.mkdtemp(), force=False, certificate=None,
+    ...                           no_certify=True, float=False)
+    >>> with contextlib.redirect_stdout(io.StringIO()) as printed:
+    ...     status = run(args)
+    >>> status, printed.getvalue().startswith("ncskit export-c: design")
+    (0, True)
     """
     from ncskit.design import load_design, pendulum_design
     from ncskit.export import export_c
@@ -44,7 +54,25 @@ def run(args) -> int:
 
 
 def register(sub) -> None:
-    """Add the ``export-c`` sub-command to ``sub`` (an argparse sub-parsers object)."""
+    """Add the ``export-c`` sub-command to ``sub``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers object of the ``ncskit`` parser.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="ncskit")
+    >>> register(parser.add_subparsers(dest="command"))
+    >>> parser.parse_args(["export-c", "--float", "--out", "c"]).float
+    True
+    """
     p = sub.add_parser("export-c", help="write the controller step as self-contained C (controller.c, ncs_controller.h, ...)")
     p.add_argument("design", nargs="?", help="design TOML (default: the shipped pendulum design)")
     p.add_argument("--out", default="ncskit-out/c", help="output directory (default ./ncskit-out/c)")
