@@ -14,9 +14,19 @@ def run(args) -> int:
     -------
     int
         0 on success (errors raise ``ValueError``/``FileExistsError``, which ``ncskit.cli`` reports).
+
+    Examples
+    --------
+    >>> import argparse, contextlib, io, tempfile
+    >>> args = argparse.Namespace(design=None, out=tempfile.mkdtemp(), force=False, certificate=None,
+    ...                           no_certify=True, float=False)
+    >>> with contextlib.redirect_stdout(io.StringIO()) as printed:
+    ...     status = run(args)
+    >>> status, printed.getvalue().startswith("ncskit export-c: design")
+    (0, True)
     """
     from ncskit.design import load_design, pendulum_design
-    from ncskit.design.codegen import export_c
+    from ncskit.export import export_c
 
     design = load_design(args.design) if args.design else pendulum_design()
     result = export_c(
@@ -38,15 +48,31 @@ def run(args) -> int:
               f"({dg.source})")
     else:
         print(f"  certificate: none, {dg.source}; the header says NCS_CERT_PRESENT 0")
-    for note in result.notes:
-        print(f"  note: {note}")
     print(f"  wrote {len(result.files)} files to {result.directory}: " + ", ".join(result.files))
     print(f"  build: make -C {result.directory}   (or cmake -S {result.directory} -B {result.directory}/build)")
     return 0
 
 
 def register(sub) -> None:
-    """Add the ``export-c`` sub-command to ``sub`` (an argparse sub-parsers object)."""
+    """Add the ``export-c`` sub-command to ``sub``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers object of the ``ncskit`` parser.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="ncskit")
+    >>> register(parser.add_subparsers(dest="command"))
+    >>> parser.parse_args(["export-c", "--float", "--out", "c"]).float
+    True
+    """
     p = sub.add_parser("export-c", help="write the controller step as self-contained C (controller.c, ncs_controller.h, ...)")
     p.add_argument("design", nargs="?", help="design TOML (default: the shipped pendulum design)")
     p.add_argument("--out", default="ncskit-out/c", help="output directory (default ./ncskit-out/c)")
