@@ -210,7 +210,7 @@ def bench_case(label, design, calls, repeats, cflags, controller_cflags, work: P
     dict
         ``time_per_step_s`` and the step's operation counts (``codegen.operation_counts``).
     """
-    from ncskit.design.codegen import export_c
+    from ncskit.export import export_c
 
     out = work / label.replace(" ", "_")
     res = export_c(design, out, compute_certificate=False)

@@ -12,7 +12,7 @@ import numpy as np
 import tomli_w
 
 from .basis import RBFBasis
-from .file_format import DESIGN_FORMAT, rename_section, renamed_hint, upgrade_design_dict, warn_renamed
+from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
 from .plant import Plant
@@ -181,7 +181,7 @@ class Design:
         -------
         dict
         """
-        out = _DesignDict(format=DESIGN_FORMAT)
+        out = dict(format=DESIGN_FORMAT)
         for section, attr in zip(_SECTIONS, (f.name for f in fields(self))):
             out[section] = getattr(self, attr).to_dict()
         return out
@@ -201,23 +201,15 @@ class Design:
         """
         data = self.to_dict()
         for section, value in changes.items():
-            section, value, renamed = rename_section(section, value)
-            for change in renamed:
-                warn_renamed(*change.split(" -> "))
             if section not in _SECTIONS:
-                raise ValueError(f"design: unknown section {section!r}; known: {list(_SECTIONS)!r}")
+                raise ValueError(f"design: unknown section {section!r}{renamed_hint([section])}; "
+                                 f"known: {list(_SECTIONS)!r}")
             # A key that is an alternative spelling of the whole section (observer.poles) replaces it.
             if set(value) & getattr(_SECTIONS[section], "whole_section_keys", set()):
                 data[section] = dict(value)
             else:
                 data[section] = {**data[section], **value}
         return Design.from_dict(data)
-
-    @property
-    def model(self) -> CompanionSettings:
-        """The ncskit-design/1 name of ``companion`` (``DeprecationWarning``)."""
-        warn_renamed("Design.model", "Design.companion")
-        return self.companion
 
     # derived parts ---------------------------------------------------------------------------------
     @property
@@ -307,17 +299,6 @@ class Design:
             raise ValueError(f"design file: not valid TOML ({exc})") from None
         data.setdefault("format", DESIGN_FORMAT)
         return cls.from_dict(data, source)
-
-
-class _DesignDict(dict):
-    """``Design.to_dict``'s dict: a section asked for by its ncskit-design/1 name is found by its current one."""
-
-    def __missing__(self, key):
-        new, _, _ = rename_section(key, None)
-        if new == key or new not in self:
-            raise KeyError(key)
-        warn_renamed(f"[{key}]", f"[{new}]")
-        return self[new]
 
 
 def load_design(path) -> Design:

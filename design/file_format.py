@@ -20,7 +20,7 @@ from __future__ import annotations
 import warnings
 
 __all__ = ["DESIGN_FORMAT", "READABLE_FORMATS", "DesignFormatWarning", "upgrade_design_dict", "rename_section",
-           "warn_renamed", "renamed_hint"]
+           "renamed_hint"]
 
 DESIGN_FORMAT = "ncskit-design/2"
 """The format ``save_design`` writes."""
@@ -91,7 +91,7 @@ def upgrade_design_dict(data: dict, source: str = "design") -> dict:
     ----------
     data : dict
         TOML-shaped design ``{"format": ..., "plant": {...}, ...}``. Without ``format`` it is taken as
-        current, and ``ncskit-design/1`` names in it are converted with a ``DeprecationWarning``.
+        current.
     source : str
         What to call the design in messages (a file name).
 
@@ -113,7 +113,7 @@ def upgrade_design_dict(data: dict, source: str = "design") -> dict:
     fmt = data.pop("format", None)
     if fmt is not None and fmt not in READABLE_FORMATS:
         raise ValueError(f"{source}: format = {fmt!r}, this ncskit reads {' and '.join(map(repr, READABLE_FORMATS))}")
-    if fmt == DESIGN_FORMAT:
+    if fmt != _FORMAT_1:  # the current format (a dict without format is taken as current)
         return data
     out, done = {}, []
     for section, table in data.items():
@@ -122,12 +122,9 @@ def upgrade_design_dict(data: dict, source: str = "design") -> dict:
             raise ValueError(f"{source}: gives both [{section}] (the ncskit-design/1 name) and [{new}]")
         out[new] = table
         done += renamed
-    if fmt == _FORMAT_1:
-        # reported at the design file itself (line 0: no source line follows), so the notice is one line
-        warnings.warn_explicit(f"read {_FORMAT_1} as {DESIGN_FORMAT} ({', '.join(done) or 'no renamed names'}); "
-                               f"save_design writes the new format", DesignFormatWarning, source, 0)
-    elif done:
-        warnings.warn(f"{source}: {', '.join(done)} (names of {_FORMAT_1})", DeprecationWarning, stacklevel=2)
+    # reported at the design file itself (line 0: no source line follows), so the notice is one line
+    warnings.warn_explicit(f"read {_FORMAT_1} as {DESIGN_FORMAT} ({', '.join(done) or 'no renamed names'}); "
+                           f"save_design writes the new format", DesignFormatWarning, source, 0)
     return out
 
 
@@ -157,27 +154,3 @@ def renamed_hint(names, section: str | None = None) -> str:
         keys = _KEY_RENAMES.get(section, {})
         done = [f"{section}.{name} to {section}.{keys[name]}" for name in names if name in keys]
     return f" ({DESIGN_FORMAT} renamed {', '.join(done)})" if done else ""
-
-
-def warn_renamed(old: str, new: str) -> None:
-    """``DeprecationWarning`` for a caller that still uses a ``ncskit-design/1`` name.
-
-    Parameters
-    ----------
-    old, new : str
-        The old and the current name (e.g. ``"adaptation.radius"``, ``"adaptation.rho"``).
-
-    Returns
-    -------
-    None
-
-    Examples
-    --------
-    >>> import warnings
-    >>> with warnings.catch_warnings(record=True) as caught:
-    ...     warnings.simplefilter("always")
-    ...     warn_renamed("predictor.substeps", "predictor.blocks")
-    >>> str(caught[0].message)
-    'predictor.substeps is now predictor.blocks'
-    """
-    warnings.warn(f"{old} is now {new}", DeprecationWarning, stacklevel=3)

@@ -27,7 +27,7 @@ Extra output of one controller step (``aux_layout``) and diagnostics of one loop
 (``diag_layout``): what the step reports besides its next state.
 
 A ``Layout`` packs numbers (``pack``), CasADi expressions (``pack_sx``) and renders the offsets of
-its fields for C (``c_offsets``, ``c_defines``), so that the CasADi step, the simulations, the
+its fields for C (``c_offsets``), so that the CasADi step, the simulations, the
 certificate and the exported C all take their indices from here.
 """
 from __future__ import annotations
@@ -240,35 +240,6 @@ class Layout:
         return [(f"{prefix}_{name.upper()}", self.slice(name).start, size)
                 for name, size in zip(self.names, self.sizes)]
 
-    def c_defines(self, prefix: str) -> list[str]:
-        """``#define`` lines of the layout for C: the total size, then every field's offset and length.
-
-        Parameters
-        ----------
-        prefix : str
-            Prefix of the C names, e.g. ``"NCS_STATE"``.
-
-        Returns
-        -------
-        list of str
-            ``#define PREFIX_SIZE n``, then ``#define PREFIX_FIELD_OFFSET o`` and
-            ``#define PREFIX_FIELD_LEN l`` per field (from ``c_offsets``).
-
-        Examples
-        --------
-        >>> print("\\n".join(Layout(("a",), (2,)).c_defines("P")))  # doctest: +NORMALIZE_WHITESPACE
-        #define P_SIZE 2
-        #define P_A_OFFSET 0
-        #define P_A_LEN 2
-        """
-        lines = [_c_define(f"{prefix}_SIZE", self.size)]
-        for cname, offset, length in self.c_offsets(prefix):
-            lines += [_c_define(f"{cname}_OFFSET", offset), _c_define(f"{cname}_LEN", length)]
-        return lines
-
-
-def _c_define(name: str, value: int) -> str:
-    return f"#define {name:32s} {value}"
 
 
 def controller_state_layout(n: int, p: int, m: int, predictor_fields=()) -> Layout:

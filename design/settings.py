@@ -10,7 +10,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .file_format import renamed_hint, warn_renamed
+from .file_format import renamed_hint
 from .polynomials import poly_from_roots, require_finite, require_hurwitz
 from .predictors import predictor_kind
 from .signals import Disturbance, sine
@@ -414,12 +414,6 @@ class AdaptationSettings(_Settings):
         object.__setattr__(self, "rho", _scalar("adaptation.rho", self.rho, positive=True))
         object.__setattr__(self, "prior", _tuple("adaptation.prior", self.prior) if len(self.prior) else ())
 
-    @property
-    def radius(self) -> float:
-        """The ncskit-design/1 name of ``rho`` (``DeprecationWarning``)."""
-        warn_renamed("adaptation.radius", "adaptation.rho")
-        return self.rho
-
 
 @dataclass(frozen=True)
 class PredictorSettings(_Settings):
@@ -446,12 +440,6 @@ class PredictorSettings(_Settings):
     def __post_init__(self):
         predictor_kind(self.kind)  # ValueError naming the registered kinds
         object.__setattr__(self, "blocks", _int("predictor.blocks", self.blocks, 1))
-
-    @property
-    def substeps(self) -> int:
-        """The ncskit-design/1 name of ``blocks`` (``DeprecationWarning``)."""
-        warn_renamed("predictor.substeps", "predictor.blocks")
-        return self.blocks
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ncskit.simulation.validation import RADII
+from ncskit.verification.certificate import ERROR_RADII as RADII
 from ncskit.verification import Certificate, certify
 
 __all__ = ["CertificateDigest", "certificate_digest"]

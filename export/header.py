@@ -38,11 +38,9 @@ def layout_defines(layout, prefix: str) -> list[str]:
     [['P_SIZE', '5'], ['P_A_OFFSET', '0'], ['P_A_LEN', '2'], ['P_B_OFFSET', '2'], ['P_B_LEN', '3']]
     """
     lines = [c_define(f"{prefix}_SIZE", sum(layout.sizes))]
-    offset = 0
-    for name, size in zip(layout.names, layout.sizes):
-        lines.append(c_define(f"{prefix}_{c_identifier(name)}_OFFSET", offset))
-        lines.append(c_define(f"{prefix}_{c_identifier(name)}_LEN", size))
-        offset += size
+    for cname, offset, length in layout.c_offsets(prefix):
+        lines.append(c_define(f"{cname}_OFFSET", offset))
+        lines.append(c_define(f"{cname}_LEN", length))
     return lines
 
 
@@ -80,12 +78,12 @@ def settings_defines(design) -> list[str]:
         c_define("NCS_T", c_number(design.timing.T), "one-way network delay [s]"),
         c_define("NCS_RK4_SUBSTEPS", design.timing.rk4_substeps),
         c_define("NCS_PREDICTOR", c_string(design.predictor.kind)),
-        c_define("NCS_PREDICTOR_SUBSTEPS", design.predictor.substeps),
+        c_define("NCS_PREDICTOR_BLOCKS", design.predictor.blocks),
         c_define("NCS_U_MAX", c_number(design.plant_settings.u_max), "actuator saturation |u| <= u_max"),
         c_define("NCS_B_D", c_number(design.plant_settings.b_d), "disturbance bound"),
         c_define("NCS_OMEGA_LO_INIT", c_array(design.plant_settings.omega_lo), "region Omega"),
         c_define("NCS_OMEGA_HI_INIT", c_array(design.plant_settings.omega_hi)),
-        c_define("NCS_MODEL_POLY_INIT", c_array(design.model.poly), "s^n + a1 s^(n-1) + ... + an"),
+        c_define("NCS_COMPANION_POLY_INIT", c_array(design.companion.poly), "s^n + a1 s^(n-1) + ... + an"),
         c_define("NCS_OBSERVER_L_INIT", c_array(g.L), "observer gain L"),
         c_define("NCS_OBSERVER_B0_INIT", c_array(g.b0), "vector b0 (Lemma 1)"),
         c_define("NCS_CONTROLLER_LAMBDA_INIT", c_array(ctl.Lambda), "s = Lambda^T e_c"),
@@ -96,7 +94,7 @@ def settings_defines(design) -> list[str]:
         c_define("NCS_ADAPT_GAMMA", c_number(ad.gamma)),
         c_define("NCS_ADAPT_SIGMA", c_number(ad.sigma)),
         c_define("NCS_ADAPT_PROJECTION", c_string(ad.projection)),
-        c_define("NCS_ADAPT_RADIUS", c_number(ad.radius)),
+        c_define("NCS_ADAPT_RHO", c_number(ad.rho)),
         c_define("NCS_BASIS_SIZE", design.basis.size, "RBF centres l"),
         c_define("NCS_REGRESSOR_SIZE", design.regressor_size, "p"),
         c_define("NCS_REF_AMPLITUDE", c_number(ref.amplitude), "y_d = offset + A sin(omega t)"),

@@ -13,13 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ncskit.design import controller_layout, initial_controller_state
+from ncskit.design import initial_controller_state
+from ncskit.design.closed_loop import estimate_copies
 
 __all__ = ["InitialStateData", "initial_state_data"]
 
-# Two estimates with distinct entries, neither equal to the other anywhere: an entry that equals the
-# probe's i-th entry under both is a copy of xhat0[i]; one that equals itself under both is a constant.
-_PROBES = (0.3173, -1.7191)
 
 
 @dataclass(frozen=True)
@@ -95,27 +93,17 @@ def initial_state_data(design) -> InitialStateData:
     >>> initial_state_data(pendulum_design()).estimate_copies
     ((0, 0, 2),)
     """
-    n = design.n
     base = np.asarray(initial_controller_state(design), dtype=float)
-    probes = [np.arange(n) + _PROBES[0], -(np.arange(n) + 1.0) + _PROBES[1]]
-    states = [np.asarray(initial_controller_state(design, p), dtype=float) for p in probes]
-    names = controller_layout(design)
-    copies: list[list[int]] = []
-    for j in range(base.size):
-        if states[0][j] == states[1][j]:
-            continue
-        hits = [i for i in range(n) if states[0][j] == probes[0][i] and states[1][j] == probes[1][i]]
-        if len(hits) != 1:
-            field = next(name for name in names.names if j < names.slice(name).stop)
-            raise ValueError(f"export-c: initial state entry {j} (field {field!r}) depends on xhat0 other than as a "
-                             "copy of one entry; ncs_init_estimate cannot reproduce it")
-        i = hits[0]
+    try:
+        index = estimate_copies(design)
+    except ValueError as exc:
+        raise ValueError(f"export-c: {exc}; ncs_init_estimate cannot reproduce it") from None
+    n = design.n
+    copies: list[list[int]] = []  # runs (offset, source, length) of consecutive copies
+    for j in np.flatnonzero(index >= 0):
+        i = int(index[j])
         if copies and copies[-1][0] + copies[-1][2] == j and (copies[-1][1] + copies[-1][2]) % n == i:
             copies[-1][2] += 1
         else:
-            copies.append([j, i, 1])
-    data = InitialStateData(base, tuple(tuple(c) for c in copies))
-    if not np.array_equal(data.with_estimate(design.xhat0), base):
-        raise ValueError("export-c: initial_controller_state is not constant-or-copy in xhat0; "
-                         "ncs_init_estimate cannot reproduce it")
-    return data
+            copies.append([int(j), i, 1])
+    return InitialStateData(base, tuple(tuple(c) for c in copies))

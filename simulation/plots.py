@@ -20,7 +20,7 @@ def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",
     trajectories : dict
         Label -> Trajectory.
     out : OutputDir
-        Where to write (``ncskit.output_dir.OutputDir``: refuses files it did not write).
+        Where to write (``ncskit.export.OutputDir``: refuses files it did not write).
     stem : str
         File name stem.
     formats : sequence of str

@@ -34,11 +34,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ncskit.verification.certificate import ERROR_RADII as RADII  # the certified radii a run can check
+
 __all__ = ["RADII", "RadiusCheck", "LyapunovCheck", "Validation", "check_radius", "check_lyapunov",
            "validate", "error_signals", "comparison_bound"]
 
-RADII = ("observer", "prediction", "tracking")
-"""The certified radii checked on runs, in report order."""
 REL_TOL = 1e-9
 
 

@@ -169,11 +169,13 @@ def weight_parts(design, W) -> tuple:
     (W_f, W_g) : tuple of ndarray
         Each of length ``design.basis.size``.
     """
+    from ncskit.design.layout import weight_layout
+
     W = np.asarray(W, float)
-    l = design.basis.size
-    if design.adaptation.learn == "f_only":
-        return W, np.zeros(l)
-    return W[:l], W[l:]
+    lay = weight_layout(design)
+    if "W_g" not in lay.names:
+        return lay.get(W, "W_f"), np.zeros(design.basis.size)
+    return lay.get(W, "W_f"), lay.get(W, "W_g")
 
 
 def join_weights(design, W_f, W_g) -> np.ndarray:
@@ -214,7 +216,7 @@ def set_radius(design, size: int) -> float:
     True
     """
     ad = design.adaptation
-    return ad.radius if ad.projection == "ball" else ad.radius * math.sqrt(size)
+    return ad.rho if ad.projection == "ball" else ad.rho * math.sqrt(size)
 
 
 def _psi_norm_factors(design) -> tuple:
@@ -253,9 +255,9 @@ def assumption_checks(design, asm: Assumptions) -> list:
         f"sign(g) g - g0 >= {lo_margin:.4g} and g_d - |g| >= {hi_margin:.4g} on a 41^n grid of Omega", "(T2b)")]
     ad = design.adaptation
     out.append(make_check(
-        "projection_contains_W_star", asm.rho_star, ad.radius, "<=",
+        "projection_contains_W_star", asm.rho_star, ad.rho, "<=",
         f"{'||W*-W0||' if ad.projection == 'ball' else 'max|W*_i-W0_i|'} = {asm.rho_star:.4g} within the "
-        f"{ad.projection} radius {ad.radius:g}; eps_bar = {asm.eps_bar:.4g}, delta_W = {asm.delta_W:.4g}", "(T3)"))
+        f"{ad.projection} radius {ad.rho:g}; eps_bar = {asm.eps_bar:.4g}, delta_W = {asm.delta_W:.4g}", "(T3)"))
     return out
 
 
@@ -367,9 +369,9 @@ def _fit_ideal_weight(design, s: _PlantSamples) -> tuple:
     sub = idx[(slice(None, None, 3),) * design.n].ravel()
     W0f, W0g = weight_parts(design, design.prior)
     if ad.learn == "f_only":
-        return _fit(s.Phi[sub], s.f0[sub], W0f, ad.projection, ad.radius), np.zeros(design.basis.size)
+        return _fit(s.Phi[sub], s.f0[sub], W0f, ad.projection, ad.rho), np.zeros(design.basis.size)
     # f and g jointly inside the set: the ball radius shared (split equally in squares), the box per entry
-    rho_each = ad.radius if ad.projection == "box" else ad.radius / np.sqrt(2.0)
+    rho_each = ad.rho if ad.projection == "box" else ad.rho / np.sqrt(2.0)
     return (_fit(s.Phi[sub], s.f0[sub], W0f, ad.projection, rho_each),
             _fit(s.Phi[sub], (s.g - ad.g_c)[sub], W0g, ad.projection, rho_each))
 
@@ -427,7 +429,7 @@ def _weight_error_bound(design, s: _PlantSamples, W_star) -> tuple:
     Lipschitz margin of the sampled maxima (every term is Lipschitz with constant <= c L_Phi)."""
     ad = design.adaptation
     U = float(design.plant.u_max)
-    rho = ad.radius
+    rho = ad.rho
     dW = W_star - design.prior
     dWf, dWg = weight_parts(design, dW)
     norm2, norm1 = _psi_norm_factors(design)
@@ -539,7 +541,7 @@ class _ByContent:
         plant, basis, ad = design.plant, design.basis, design.adaptation
         numbers = [plant.omega.lo, plant.omega.hi, plant.u_max, plant.b_d, plant.g0,
                    basis.centers.tolist(), basis.widths.tolist(), basis.grid_shape,
-                   ad.learn, ad.projection, ad.radius, ad.g_c, design.prior.tolist()]
+                   ad.learn, ad.projection, ad.rho, ad.g_c, design.prior.tolist()]
         blob = ca.Function("h", [x], [f0, g]).serialize() + json.dumps(numbers)
         self.key = hashlib.sha256(blob.encode()).hexdigest()
 
@@ -573,7 +575,7 @@ def compute_assumptions(design) -> Assumptions:
     --------
     >>> from ncskit.design import pendulum_design
     >>> asm = compute_assumptions(pendulum_design())
-    >>> bool(asm.rho_star <= pendulum_design().adaptation.radius)
+    >>> bool(asm.rho_star <= pendulum_design().adaptation.rho)
     True
     """
     return _cached(_ByContent(design))

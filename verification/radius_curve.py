@@ -5,7 +5,7 @@ __all__ = ["radius_curve"]
 
 
 def radius_curve(design, rhos, starts: int = 2) -> list[dict]:
-    """For each rho: certify the design with ``adaptation.radius = rho`` (a ball around the same prior).
+    """For each rho: certify the design with ``adaptation.rho`` (a ball around the same prior).
 
     Parameters
     ----------
@@ -25,7 +25,7 @@ def radius_curve(design, rhos, starts: int = 2) -> list[dict]:
 
     out = []
     for rho in rhos:
-        d = design.with_(adaptation={"projection": "ball", "radius": float(rho)})
+        d = design.with_(adaptation={"projection": "ball", "rho": float(rho)})
         cert = certify(d, starts=starts)
         c = cert.constants["assumptions"]
         out.append({"rho": float(rho), "passed": cert.passed, "failed": [x.name for x in cert.failed()],

@@ -183,7 +183,7 @@ def saturation_ipopt_max(design, tracking, prediction, starts: int = 6, seed: in
         inf when the ultimate set is unbounded (r_track not finite or >= 1e3).
     """
     n, p = design.n, design.regressor_size
-    rho = design.adaptation.radius
+    rho = design.adaptation.rho
     W0 = design.prior
     r_track = tracking.r_track
     phi = ca.SX.sym("phi")

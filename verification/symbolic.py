@@ -75,5 +75,5 @@ def projection_set_constraints(design, W) -> list:
     """
     ad = design.adaptation
     if ad.projection == "ball":
-        return [ca.sumsqr(W - ca.DM(design.prior)) - ad.radius**2]
+        return [ca.sumsqr(W - ca.DM(design.prior)) - ad.rho**2]
     return []

@@ -14,7 +14,7 @@ def _fmt(v: float) -> str:
 
 def run(args) -> int:
     from ncskit.design import load_design
-    from ncskit.output_dir import OutputDir
+    from ncskit.export import OutputDir
     from ncskit.verification import certify
 
     design = load_design(args.design)

@@ -15,7 +15,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from ncskit.design import load_design, pendulum_design
-    from ncskit.output_dir import OutputDir
+    from ncskit.export import OutputDir
     from ncskit.simulation.networked import simulate, tracking_metrics
     from ncskit.simulation.plots import plot_comparison
 
@@ -82,7 +82,7 @@ def _export(design, cert, out):
     import numpy as np
 
     from ncskit.design import diag_layout, initial_loop_state, loop_rollout
-    from ncskit.design.codegen import export_c
+    from ncskit.export import export_c
 
     result = export_c(design, out.path / "c", certificate=cert, force=out.overwrite)
     print(f"\nC export: {len(result.files)} files in {result.directory} "

@@ -13,11 +13,12 @@ def run(args) -> int:
     import numpy as np
 
     from ncskit.design import load_design
-    from ncskit.output_dir import OutputDir
+    from ncskit.export import OutputDir
     from ncskit.simulation.baselines import baseline_table, run_baselines
     from ncskit.simulation.plots import plot_comparison, plot_mc_envelope, plot_run
     from ncskit.simulation.report import validation_step
     from ncskit.simulation.scenario import named_scenario
+    from ncskit.verification.certificate import ERROR_RADII
 
     if args.mc is not None and args.mc < 0:
         raise ValueError(f"--mc {args.mc}: the number of runs must be >= 0")
@@ -101,7 +102,7 @@ def run(args) -> int:
             radii = {k: float(v) for k, v in step.certificate.radii.items()}
         else:
             mc_lines = [f"{n:10s} conservatism ratio: not computed ({step.note})"
-                        for n in ("observer", "prediction", "tracking")]
+                        for n in ERROR_RADII]
             for line in mc_lines:
                 print("  " + line)
         summary += ["## Monte Carlo", "", f"{mc.runs} runs, {int(mc.diverged.sum())} diverged, "

@@ -124,13 +124,10 @@ def test_format_2_file_must_use_the_new_names(tmp_path):
         load_design(bad)
 
 
-def test_old_names_in_python_are_converted_with_a_deprecation_warning(pendulum):
-    with pytest.warns(DeprecationWarning, match="predictor.substeps is now predictor.blocks"):
-        d = pendulum.with_(predictor={"substeps": 10})
-    assert d.predictor.blocks == 10
-    with pytest.warns(DeprecationWarning, match="adaptation.radius is now adaptation.rho"):
-        assert pendulum.adaptation.radius == pendulum.adaptation.rho
-    with pytest.warns(DeprecationWarning, match="Design.model is now Design.companion"):
-        assert pendulum.model is pendulum.companion
-    with pytest.warns(DeprecationWarning):
-        assert pendulum.to_dict()["model"] == pendulum.to_dict()["companion"]
+def test_old_names_in_python_are_refused_naming_the_new_one(pendulum):
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['substeps'\].*renamed predictor.substeps to predictor.blocks"):
+        pendulum.with_(predictor={"substeps": 10})
+    with pytest.raises(ValueError, match=r"unknown section 'model'.*renamed \[model\] to \[companion\]"):
+        pendulum.with_(model={"poles": [-1.0, -1.0]})
+    assert not hasattr(pendulum, "model") and "model" not in pendulum.to_dict()
+

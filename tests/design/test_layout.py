@@ -41,7 +41,7 @@ def test_layout_rejects_duplicate_names():
         Layout(("a", "a"), (1, 1))
 
 
-def test_c_offsets_and_defines_follow_the_slices(pendulum):
+def test_c_offsets_follow_the_slices(pendulum):
     smith = pendulum.with_(predictor={"kind": "smith"})
     lay = controller_layout(smith)
     assert lay.names == ("xi_hat", "zeta", "W", "ubuf", "zbuf")
@@ -49,10 +49,7 @@ def test_c_offsets_and_defines_follow_the_slices(pendulum):
     assert [name for name, _, _ in offsets] == [f"NCS_STATE_{f.upper()}" for f in lay.names]
     for (_, start, length), field in zip(offsets, lay.names):
         assert slice(start, start + length) == lay.slice(field)
-    defines = lay.c_defines("NCS_STATE")
-    assert defines[0].split() == ["#define", "NCS_STATE_SIZE", str(lay.size)]
     zbuf = lay.slice("zbuf")
-    assert f"#define NCS_STATE_ZBUF_OFFSET {zbuf.start}" in [" ".join(d.split()) for d in defines]
     assert zbuf.stop - zbuf.start == (2 * smith.timing.m + 1) * smith.n
 
 

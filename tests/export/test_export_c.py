@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ncskit.verification.certificate import ERROR_RADII
+
 from ncskit.design import (
     BENCHMARK_DESIGNS,
     controller_layout,
@@ -305,7 +307,7 @@ VARIANTS = {
     "smith": ("pendulum", {"predictor": {"kind": "smith"}}),
     "rollout_innovation, f_only, box": ("pendulum", {"predictor": {"kind": "rollout_innovation"},
                                                      "adaptation": {"learn": "f_only", "projection": "box",
-                                                                    "radius": 50.0, "prior": []}}),
+                                                                    "rho": 50.0, "prior": []}}),
     "true_model": ("pendulum", {"predictor": {"kind": "true_model"}}),
     "none, m = 0": ("pendulum", {"predictor": {"kind": "none"}, "timing": {"T": 0.0}}),
 }
@@ -332,7 +334,7 @@ def test_other_designs_match_python(variant, tmp_path):
 @pytest.fixture(scope="module")
 def small_export(tmp_path_factory):
     """A cheap design (m = 2) for the build-system tests."""
-    d = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    d = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
     out = tmp_path_factory.mktemp("export_small")
     export_c(d, out, compute_certificate=False)
     return out
@@ -420,7 +422,7 @@ def test_real_certificate(design, tmp_path):
     cert = certify(design)
     dg = certificate_digest(design, cert)
     assert dg.design_hash == design.hash and dg.passed == bool(cert.passed)
-    assert set(("observer", "prediction", "tracking")) <= set(dg.radii)
+    assert set(ERROR_RADII) <= set(dg.radii)
     path = tmp_path / "cert.json"
     path.write_text(cert.to_json())
     assert certificate_digest(design, path).radii == dg.radii  # --certificate FILE, parsed by verification
@@ -450,7 +452,7 @@ def test_cli(tmp_path, design):
     from ncskit.cli import main
 
     toml = tmp_path / "d.toml"
-    toml.write_text(design.with_(timing={"T": 0.002}, predictor={"substeps": 4}).to_toml())
+    toml.write_text(design.with_(timing={"T": 0.002}, predictor={"blocks": 4}).to_toml())
     assert main(["export-c", str(toml), "--out", str(tmp_path / "o"), "--no-certify", "--float"]) == 0
     assert "typedef float ncs_real;" in (tmp_path / "o" / "ncs_controller.h").read_text()
     cert = tmp_path / "wrong.json"

@@ -2,6 +2,7 @@
 import numpy as np
 
 from ncskit.cli import main
+from ncskit.verification.certificate import ERROR_RADII
 
 
 def test_simulate_command(tmp_path, capsys):
@@ -12,7 +13,7 @@ def test_simulate_command(tmp_path, capsys):
     text = capsys.readouterr().out
     lines = [line for line in text.splitlines() if "conservatism" in line]
     assert sum(line.strip().split("] ")[-1].startswith(name) for line in lines
-               for name in ("observer", "prediction", "tracking")) >= 3
+               for name in ERROR_RADII) >= 3
     for name in ("trajectories.npz", "summary.md", "run.png", "run.pdf", "baselines.png", "baselines.pdf",
                  "mc_envelope.png", "mc_envelope.pdf"):
         assert (out / name).is_file(), name

@@ -43,7 +43,7 @@ def test_assumption_cache_is_keyed_by_content(pendulum):
     # gamma, sigma and T do not enter the assumptions: the same result
     assert compute_assumptions(pendulum.with_(adaptation={"gamma": 123.0, "sigma": 0.05}, timing={"T": 0.04})) is asm
     # the projection radius does: a new result with other numbers
-    other = compute_assumptions(pendulum.with_(adaptation={"radius": 0.05}))
+    other = compute_assumptions(pendulum.with_(adaptation={"rho": 0.05}))
     assert other is not asm and other.delta_W != asm.delta_W
     assert _cached.cache_info().maxsize == 8 and _cached.cache_info().currsize <= 8
 
