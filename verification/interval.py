@@ -29,8 +29,11 @@ Every operation returns an interval that contains the exact real image of its ar
   ``k pi/2`` is decided with the two floats bracketing pi/2, so a doubtful case counts as contained (which only
   widens). Results are clipped to the known range of the function (``|sin| <= 1``, ``exp >= 0``, ...).
   tests/verification/test_interval.py checks the ULPS assumption against python-flint's ``arb`` ball
-  arithmetic (200-bit, rigorous) on thousands of points per function, including points next to multiples
-  of pi/2 and large arguments; the largest error measured on this machine is about 1.2 ulp (tanh).
+  arithmetic (200-bit, rigorous): at about 1300 points per function (uniform, tiny, large up to 1e5, and the
+  floats next to multiples of pi/2) the exact value must lie in the widened result, for numpy's array and
+  scalar code paths, and on 150 random boxes per function the exact values at endpoints, interior points and
+  interior extrema must lie in the enclosure. ``bench/interval_speed.py`` prints the largest error measured
+  (about 1 ulp, tanh, with numpy 2.4 on x86-64 with AVX-512).
 - Division by an interval containing 0, and any operation whose argument interval is not entirely inside its
   domain (``sqrt`` or ``log`` of an interval reaching below 0, ``pow`` of a negative base with a non-integer
   exponent, ``asin`` beyond [-1, 1], ...), returns ``[-inf, inf]``: NaN never appears, and an undefined value
@@ -149,6 +152,11 @@ class Interval:
         Returns
         -------
         ndarray of bool
+
+        Examples
+        --------
+        >>> Interval(np.array([0.0]), np.array([1.0])).contains([1.5]).tolist()
+        [False]
         """
         x = np.asarray(x, float)
         return (self.lo <= x) & (x <= self.hi)
@@ -212,11 +220,6 @@ def _lo_finite(x):
 
 def _hi_finite(x):
     return np.where(x == -_INF, -_MAX, x)
-
-
-def _whole(like):
-    shape = np.shape(like)
-    return np.full(shape, -_INF), np.full(shape, _INF)
 
 
 def _undefined_where(bad, lo, hi):
@@ -680,7 +683,7 @@ class IntervalFunction:
         ops, runtime_ops = set(), set()
         known: dict[int, tuple] = {}  # work slot -> its constant interval, while it holds a constant
         defined_by: dict[int, int] = {}  # work slot -> instruction that wrote its current value
-        branches: dict[int, tuple] = {}  # run-time if_else_zero instruction -> (condition, branch) instructions
+        branches: dict[int, int] = {}  # run-time if_else_zero instruction -> its condition's instruction
         negation_of: dict[int, int] = {}  # run-time NOT instruction -> its operand's instruction
         square_of: dict[int, int] = {}  # run-time SQ instruction -> its operand's instruction
         for k in range(fun.n_instructions()):
@@ -828,7 +831,7 @@ class IntervalFunction:
                 raise ValueError(f"input {name!r}: lo > hi in some box")
             los.append(lo)
             his.append(hi)
-        n = np.broadcast_shapes(*[x.shape[:-1] for x in los + his])
+        n = np.broadcast_shapes(*[x.shape[:-1] for x in los + his]) if los else (1,)
         if len(n) != 1:
             raise ValueError(f"{self.fun.name()}: inputs must be (boxes, nonzeros) arrays, got batch shape {n}")
         return los, his, n[0]

@@ -188,7 +188,8 @@ def test_elementary_function_at_points_contains_arb(name):
         rng_ = VALUE_RANGE.get(name, (-math.inf, math.inf))
         assert inside(exact, out.lo[i, 0], out.hi[i, 0], rng_), (name, x, exact, out.lo[i, 0], out.hi[i, 0])
         if i % 25 == 0:  # numpy's scalar code path (constants are folded with it) must also hold the claim
-            lo, hi = _UNARY[op](np.float64(x), np.float64(x))
+            with np.errstate(all="ignore"):
+                lo, hi = _UNARY[op](np.float64(x), np.float64(x))
             assert inside(exact, float(lo), float(hi), rng_), (name, "scalar", x)
 
 
