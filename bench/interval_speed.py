@@ -7,7 +7,8 @@ Prints, for the pendulum benchmark (``pendulum_design()``: Omega = [-0.6, 0.6] x
 1. interval evaluation throughput of the value-and-gradient tape of dh/dx1, h = f + g u, for 1 to 10^4 boxes;
 2. the mean-value form against the natural extension: overestimate of the range of f on boxes of half-width r
    (the range from a 101 x 101 sample), so the order (linear / quadratic) can be read off;
-3. sup and inf (rtol 1e-6) of f and g over Omega, of each entry of dh/dx and of ||dh/dx||_2 over Omega x [-U, U]:
+3. sup and inf (rtol 1e-6) of f and g over Omega, of each entry of dh/dx and of ||dh/dx||_2, ||dh/dx||_inf over
+   Omega x [-U, U]:
    the bound, the reached value, the relative gap, the number of boxes and the time (a six-coordinate case, with
    m, l and a friction coefficient boxed, is in tests/verification/test_branch_bound.py);
 4. a hard case: sup |h - h*| of the NN model with the identified prior weights (|W| up to 5e3, strong cancellation
@@ -103,8 +104,9 @@ def bounds(fx, gx, dh, omega, region, repeats):
         for sense, fn in (("sup", sup_bound), ("inf", inf_bound)):
             b, t = _timed(lambda: fn(fun, lo, hi, rtol=1e-6, **kw), repeats)
             rows.append(_row(f"{sense} {name}", b, t))
-    b, t = _timed(lambda: sup_norm_bound(dh, *region, ord=2, rtol=1e-6), repeats)
-    rows.append(_row("sup ||dh/dx||_2 on Omega x [-U,U]", b, t))
+    for ord_, label in ((2, "2"), (np.inf, "inf")):
+        b, t = _timed(lambda: sup_norm_bound(dh, *region, ord=ord_, rtol=1e-6), repeats)
+        rows.append(_row(f"sup ||dh/dx||_{label} on Omega x [-U,U]", b, t))
     return rows
 
 
