@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ncskit.design import PREDICTOR_KINDS, controller_layout, initial_controller_state, pendulum_design
+from ncskit.design import controller_layout, initial_controller_state, pendulum_design, registered_predictors
 from ncskit.export import export_c, initial_state_data
 from ncskit.export import initial_state as initial_state_module
 
@@ -22,7 +22,7 @@ def _small(kind):
     return pendulum_design().with_(timing={"T": 0.002}, predictor={"kind": kind, "blocks": 4})
 
 
-@pytest.mark.parametrize("kind", PREDICTOR_KINDS)
+@pytest.mark.parametrize("kind", registered_predictors())
 def test_table_reproduces_initial_controller_state(kind):
     d = _small(kind)
     data = initial_state_data(d)
@@ -47,8 +47,11 @@ def test_an_initial_state_that_is_not_a_copy_is_refused(monkeypatch):
         state[-1] = 2.0 * (design.xhat0 if xhat0 is None else np.asarray(xhat0))[0]  # not a plain copy
         return state
 
+    import ncskit.design.closed_loop as closed_loop
+
+    monkeypatch.setattr(closed_loop, "initial_controller_state", scaled)
     monkeypatch.setattr(initial_state_module, "initial_controller_state", scaled)
-    with pytest.raises(ValueError, match="field 'ubuf'"):
+    with pytest.raises(ValueError, match="export-c: .*not a copy of xhat0"):
         initial_state_data(d)
 
 
