@@ -18,7 +18,7 @@ from .bounded_real import ObserverBound, theorem1a_observer
 from .certificate import Certificate, jsonable_fields
 from .containment import containment_checks, error_boxes
 from .counterexample import controller_counterexample, observer_counterexample
-from .coverage import covered_by_proof
+from .proof_coverage import covered_by_proof
 from .discrete import discrete_checks
 from .filters import filter_gains
 from .kyp import kyp_check

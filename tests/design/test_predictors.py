@@ -80,7 +80,7 @@ def test_a_toy_kind_without_state_fields(pendulum, toys):
 
 def test_a_toy_kind_is_a_baseline_and_not_covered(pendulum, toys):
     from ncskit.simulation.baselines import baseline_labels
-    from ncskit.verification.coverage import covered_by_proof
+    from ncskit.verification.proof_coverage import covered_by_proof
 
     assert TOY.label in baseline_labels() and SHIFTED.label not in baseline_labels()
     check = covered_by_proof(pendulum.with_(predictor={"kind": "toy_smoothed"}))

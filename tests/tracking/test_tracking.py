@@ -54,7 +54,7 @@ def test_held_innovation_beats_plain_rollout_on_a_short_run():
 
 
 def test_fast_design_is_not_covered_by_the_proof():
-    from ncskit.verification.coverage import covered_by_proof
+    from ncskit.verification.proof_coverage import covered_by_proof
 
     check = covered_by_proof(pendulum_fast_design())
     assert not check.passed

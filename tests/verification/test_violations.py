@@ -142,7 +142,7 @@ def test_adaptive_lmi_infeasible_for_unstable_A_o():
 def test_unknown_new_setting_is_not_covered(pendulum):
     """A settings field added later (a new variant) is covered only at its default value."""
     from ncskit.design import PredictorSettings
-    from ncskit.verification.coverage import covered_by_proof
+    from ncskit.verification.proof_coverage import covered_by_proof
 
     @dataclasses.dataclass(frozen=True)
     class WithVariant(PredictorSettings):

@@ -1,15 +1,16 @@
-"""The layers import only downwards: design -> verification -> simulation -> export -> command line.
+"""The layers import only downwards: design -> verification -> simulation -> export -> command line (ncskit/).
 
 Every module's imports are read from its source (ast), so an import inside a function counts too.
 """
 from __future__ import annotations
 
 import ast
+import tomllib
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 # source folder -> (package name, layer rank)
 LAYERS = {"design": ("ncskit.design", 0), "verification": ("ncskit.verification", 1),
           "simulation": ("ncskit.simulation", 2), "export": ("ncskit.export", 3), "ncskit": ("ncskit", 4)}
@@ -57,3 +58,12 @@ def test_the_checker_sees_relative_and_nested_imports(tmp_path):
     src.write_text("from .codegen import generate_c\nfrom .. import cli\n\ndef f():\n    from ncskit.export import export_c\n")
     assert list(_imports(src, "ncskit.design")) == ["ncskit.design.codegen", "ncskit", "ncskit.export"]
     assert _rank("ncskit.export.render") == 3 and _rank("ncskit.cli") == 4 and _rank("numpy") is None
+
+
+def test_every_installed_package_is_a_layer():
+    """Each folder that pyproject.toml installs under ``ncskit`` is one of the layers, so no module escapes."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert config["package-dir"] == {package: folder for folder, (package, _) in LAYERS.items()}
+    for package in config["packages"]:
+        folder = next(f for f, (p, _) in LAYERS.items() if package == p or package.startswith(p + "."))
+        assert (ROOT / folder).is_dir(), package
