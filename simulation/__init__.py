@@ -12,7 +12,8 @@ One concept per module:
 - ``crosscheck``: CVODES (``casadi.integrator``) against the RK4-stepped plant;
 - ``monte_carlo``: runs over initial states and disturbances via CasADi ``map`` with threads;
 - ``validation``: a Certificate's radii and Lyapunov decay checked on trajectories;
-- ``report``: ``validation_step(design)``, the validation as one call (demo and CLI);
+- ``report``: what the command line prints and writes: ``validation_step`` (a certificate checked on the
+  design's run), ``simulation_report`` (``ncskit simulate``) and ``method_comparison`` (``ncskit demo``);
 - ``plots``: PNG/PDF figures (matplotlib is loaded when a plot function is first used).
 
 The functions ``monte_carlo.monte_carlo`` and ``crosscheck.crosscheck`` are reached through their
@@ -22,9 +23,17 @@ from .baselines import BaselineRun, baseline_design, baseline_labels, baseline_t
 from .crosscheck import CrossCheck, cvodes_plant_step
 from .monte_carlo import MonteCarloRadius, MonteCarloResult, validate_monte_carlo
 from .networked import BACKENDS, Trajectory, error_norms, simulate, simulate_scenario, tracking_metrics
-from .report import ValidationStep, validation_step
+from .report import (
+    MethodComparison,
+    SimulationReport,
+    ValidationStep,
+    method_comparison,
+    simulation_heading,
+    simulation_report,
+    validation_step,
+)
 from .scenario import SCENARIO_NAMES, Scenario, named_scenario, sample_initial_states, scenario_from_design
-from .validation import RADII, LyapunovCheck, RadiusCheck, Validation, check_lyapunov, check_radius, validate
+from .validation import LyapunovCheck, RadiusCheck, Validation, check_lyapunov, check_radius, validate
 
 _PLOTS = ("plot_run", "plot_comparison", "plot_mc_envelope")
 
@@ -62,9 +71,14 @@ __all__ = [
     "LyapunovCheck",
     "check_radius",
     "check_lyapunov",
-    "RADII",
     "validation_step",
     "ValidationStep",
+    # reports of the command line
+    "simulation_report",
+    "SimulationReport",
+    "simulation_heading",
+    "method_comparison",
+    "MethodComparison",
     # figures
     *_PLOTS,
 ]

@@ -1,18 +1,39 @@
-"""The validation step as one call: simulate the design's scenario and check a certificate on it.
+"""The reports of the simulation layer: what ``ncskit simulate`` and ``ncskit demo`` print and write.
 
-``validation_step(design)`` is what ``ncskit demo`` and ``ncskit simulate`` print: one line per
-certified radius with its conservatism ratio, and one line for the Lyapunov decay. Without a
-certificate argument it asks ``ncskit.verification.certify`` for one.
+- ``validation_step(design)`` -> ``ValidationStep``: simulate the design's scenario and check a certificate on
+  it: one line per certified radius with its conservatism ratio, and one line for the Lyapunov decay. Without a
+  certificate argument it asks ``ncskit.verification.certify`` for one.
+- ``simulation_report(design, scenario)`` -> ``SimulationReport``: the baselines, the validation step, an
+  optional CVODES cross-check and Monte Carlo; its text (``lines``), its ``table``, ``arrays`` and
+  ``summary_markdown``, and ``write(out)`` for the npz, the plots, the validation JSON and the summary.
+- ``method_comparison(design)`` -> ``MethodComparison``: every registered baseline predictor kind on the
+  design's own scenario, as the demo's table and figure.
+
+The command line parses its arguments, calls these and prints what they return.
 """
 from __future__ import annotations
 
+import json
+import re
 from dataclasses import dataclass
 
-from .networked import Trajectory, simulate_scenario
+import numpy as np
+
+from ncskit.design.predictors import predictor_kind, predictor_kinds
+
+from .baselines import BaselineRun, baseline_table, run_baselines
+from .crosscheck import CrossCheck
+from .monte_carlo import MonteCarloResult
+from .networked import BACKENDS, Trajectory, simulate_scenario
 from .scenario import Scenario, scenario_from_design
 from .validation import Validation, validate
 
-__all__ = ["ValidationStep", "validation_step", "get_certificate"]
+__all__ = ["ValidationStep", "validation_step", "get_certificate", "SimulationReport", "simulation_report",
+           "simulation_heading", "TRAJECTORY_FIELDS", "MethodComparison", "method_comparison", "method_label"]
+
+TRAJECTORY_FIELDS = ("t", "x", "xi_hat", "x_p", "u", "u_applied", "y_m", "y_tilde", "W_norm", "x_delayed_ref",
+                     "disturbance")
+"""The ``Trajectory`` fields a simulation report saves for every run (``<run>/<field>`` in the npz)."""
 
 
 def get_certificate(design, certificate=None):
@@ -117,3 +138,400 @@ def validation_step(design, certificate=None, scenario: Scenario | None = None, 
     traj = simulate_scenario(design, scenario, return_states=True, backend=backend)
     cert, note = get_certificate(design, certificate)
     return ValidationStep(trajectory=traj, certificate=cert, validation=validate(traj, cert), note=note)
+
+
+def _array_key(label: str) -> str:
+    """A run's label as an npz key prefix: "NN rollout + innovation" -> "nn_rollout_innovation"."""
+    return re.sub(r"[^a-z0-9]+", "_", label.lower()).strip("_")
+
+
+def simulation_heading(design, scenario: Scenario) -> str:
+    """The first line of ``ncskit simulate``: the design, its predictor, the scenario and the timing.
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.simulation.scenario import named_scenario
+    >>> d = pendulum_design()
+    >>> simulation_heading(d, named_scenario(d, "none")).split(", ")[2]
+    "scenario 'none' (none disturbance"
+    """
+    return (f"ncskit simulate: design {design.hash[:12]} ({design.plant.name}, predictor {design.predictor.kind}), "
+            f"scenario {scenario.name!r} ({scenario.disturbance.kind} disturbance, seed {scenario.seed}), "
+            f"{scenario.t_final:g} s, T = {design.timing.T * 1e3:g} ms, h = {design.timing.h * 1e3:g} ms")
+
+
+@dataclass(frozen=True)
+class SimulationReport:
+    """One design on one scenario: the baselines, the certificate's validation, a cross-check and a Monte Carlo.
+
+    Built by ``simulation_report``; ``lines()`` is the text ``ncskit simulate`` prints after its heading and
+    ``write(out)`` writes its files.
+
+    Parameters
+    ----------
+    design : Design
+        The simulated design.
+    scenario : Scenario
+        The scenario of the design's run and of every baseline.
+    step : ValidationStep
+        The design's run and the certificate validated on it.
+    baselines : BaselineRun
+        Every baseline on the scenario.
+    crosscheck : CrossCheck or None
+        The CVODES cross-check of the design's run, when asked for.
+    monte_carlo : MonteCarloResult or None
+        The Monte Carlo, when asked for.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design().with_(scenario={"t_final": 0.2})
+    >>> cert = SimpleNamespace(design_hash=d.hash, passed=True, alpha=1.0, beta=1.0,
+    ...                        radii={"observer": 1.0, "prediction": 1.0, "tracking": 1.0},
+    ...                        lyapunov=lambda xi, ctrl: [0.0] * len(xi))
+    >>> report = simulation_report(d, certificate=cert, progress=False)
+    >>> report.lines()[1].startswith("steady state t >= 0.1 s"), report.arrays()["design/x"].shape
+    (True, (200, 2))
+    """
+
+    design: object
+    scenario: Scenario
+    step: ValidationStep
+    baselines: BaselineRun
+    crosscheck: CrossCheck | None = None
+    monte_carlo: MonteCarloResult | None = None
+
+    def heading(self) -> str:
+        """The first line (``simulation_heading``).
+
+        Returns
+        -------
+        str
+        """
+        return simulation_heading(self.design, self.scenario)
+
+    def table(self) -> str:
+        """The steady-state metrics of every baseline (``baseline_table``).
+
+        Returns
+        -------
+        str
+        """
+        return baseline_table(self.baselines)
+
+    def monte_carlo_description(self) -> str:
+        """What the Monte Carlo drew: the initial ball, the disturbance and the seeds ("" without one).
+
+        Returns
+        -------
+        str
+        """
+        mc = self.monte_carlo
+        if mc is None:
+            return ""
+        dist = mc.disturbance
+        centre = [float(v) for v in self.design.x0]
+        return (f"x0 uniform in the ball of radius {self.design.scenario.initial_radius:g} around {centre}, "
+                f"{dist['kind']} disturbance |d| <= {dist['amplitude']:g} (cut-off {dist['omega']:g} rad/s), "
+                f"one seed per run from seed {self.scenario.seed}")
+
+    def monte_carlo_lines(self) -> list:
+        """One line per certified error radius: the worst empirical bound over the runs against the radius.
+
+        Returns
+        -------
+        list of str
+            Empty without a Monte Carlo.
+        """
+        if self.monte_carlo is None:
+            return []
+        from .monte_carlo import validate_monte_carlo
+
+        return [r.line() for r in validate_monte_carlo(self.monte_carlo, self.step.certificate).values()]
+
+    def lines(self) -> list:
+        """The text after the heading: the table, the validation, the cross-check and the Monte Carlo lines.
+
+        Returns
+        -------
+        list of str
+        """
+        out = ["", self.table(), "", "certificate validation on the design's own run (" + self.step.note + "):"]
+        out += ["  " + line for line in self.step.lines()]
+        if self.crosscheck is not None:
+            out += ["", self.crosscheck.summary()]
+        mc = self.monte_carlo
+        if mc is not None:
+            out += ["", f"Monte Carlo: {mc.runs} runs ({int(mc.diverged.sum())} diverged), {mc.wall_time:.1f} s wall "
+                        f"on {mc.threads} threads ({mc.backend}); {self.monte_carlo_description()}"]
+            out += ["  " + line for line in self.monte_carlo_lines()]
+        return out
+
+    def arrays(self) -> dict:
+        """Every saved array by npz key: ``<run>/<field>`` of each run, V and its bound, and ``mc/...``.
+
+        Returns
+        -------
+        dict
+            Key -> ndarray.
+        """
+        arrays = {}
+        for label, tr in [("design", self.step.trajectory)] + list(self.baselines.trajectories.items()):
+            key = _array_key(label)
+            for field in TRAJECTORY_FIELDS:
+                arrays[f"{key}/{field}"] = getattr(tr, field)
+        validation = self.step.validation
+        if validation is not None and validation.lyapunov.applicable:
+            arrays["design/V"] = validation.lyapunov.V
+            arrays["design/V_bound"] = validation.lyapunov.bound
+        mc = self.monte_carlo
+        if mc is not None:
+            arrays.update({"mc/t": mc.t, "mc/x0": mc.x0, "mc/seeds": mc.seeds, "mc/diverged": mc.diverged})
+            arrays.update({f"mc/{name}": env for name, env in mc.envelopes.items()})
+        return arrays
+
+    def summary_markdown(self, files=()) -> str:
+        """The summary as Markdown: scenario, baselines, validation, cross-check, Monte Carlo and the files.
+
+        Parameters
+        ----------
+        files : sequence of str
+            Names of the files written beside the summary (listed, then ``summary.md`` itself).
+
+        Returns
+        -------
+        str
+        """
+        d, step = self.design, self.step
+        out = [f"# ncskit simulate: {d.plant.name}, design {d.hash[:12]}", "",
+               f"scenario: `{json.dumps(self.scenario.to_dict())}`", "", "## Baselines", "", "```", self.table(),
+               "```", "", "## Certificate validation (" + step.note + ")", "", "```", *step.lines(), "```", ""]
+        if self.crosscheck is not None:
+            out += ["## CVODES cross-check", "", self.crosscheck.summary(), ""]
+        mc = self.monte_carlo
+        if mc is not None:
+            out += ["## Monte Carlo", "", f"{mc.runs} runs, {int(mc.diverged.sum())} diverged, "
+                    f"{mc.wall_time:.1f} s on {mc.threads} threads; {self.monte_carlo_description()}", "", "```",
+                    *self.monte_carlo_lines(), "```", ""]
+        out += ["## Files", ""] + [f"- {name}" for name in files] + ["- summary.md"]
+        return "\n".join(out) + "\n"
+
+    def write(self, out) -> list:
+        """Write the Monte Carlo envelope plot, ``trajectories.npz``, the run and baseline plots,
+        ``validation.json`` and ``summary.md``.
+
+        Parameters
+        ----------
+        out : OutputDir
+            Where to write (``ncskit.export.OutputDir``, or anything whose ``claim(name)`` returns a path).
+
+        Returns
+        -------
+        list of Path
+            The files written, in that order.
+        """
+        from .plots import plot_comparison, plot_mc_envelope, plot_run
+
+        step = self.step
+        written = []
+        if self.monte_carlo is not None:
+            radii = {k: float(v) for k, v in step.certificate.radii.items()}
+            written += plot_mc_envelope(self.monte_carlo, out, radii)
+        npz = out.claim("trajectories.npz")
+        np.savez_compressed(npz, **self.arrays())
+        written.append(npz)
+        written += plot_run(step.trajectory, out, "run", step.validation)
+        written += plot_comparison(self.baselines.trajectories, out, "baselines", formats=("png", "pdf"))
+        if step.validation is not None:
+            path = out.claim("validation.json")
+            path.write_text(json.dumps(step.validation.to_dict(), indent=1, default=float))
+            written.append(path)
+        path = out.claim("summary.md")
+        path.write_text(self.summary_markdown([p.name for p in written]))
+        written.append(path)
+        return written
+
+
+def simulation_report(design, scenario: Scenario | None = None, *, certificate=None, backend: str = "auto",
+                      crosscheck: bool = False, mc_runs: int = 0, threads: int = 2, processes: int = 1,
+                      progress: bool = True) -> SimulationReport:
+    """Simulate ``design`` on ``scenario`` with every baseline, validate a certificate, and optionally cross-check
+    with CVODES and run a Monte Carlo.
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario, optional
+        Default: the design's own scenario.
+    certificate : Certificate, optional
+        Default: ``ncskit.verification.certify(design)``.
+    backend : {"auto", "vm", "compiled"}
+        ``auto``: the CasADi VM for the single runs and the compiled C loop for the Monte Carlo.
+    crosscheck : bool
+        Compare the design's run with CVODES (a Python loop: use short horizons).
+    mc_runs : int
+        Monte Carlo runs (0: none), from the scenario's seed over its horizon.
+    threads, processes : int
+        Monte Carlo threads (CasADi ``map``) and worker processes.
+    progress : bool
+        tqdm bars on stderr.
+
+    Returns
+    -------
+    SimulationReport
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> report = simulation_report(pendulum_design().with_(scenario={"t_final": 1.0}), mc_runs=2)  # doctest: +SKIP
+    >>> report.monte_carlo.runs  # doctest: +SKIP
+    2
+    """
+    if backend != "auto" and backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r}: must be 'auto' or one of {list(BACKENDS)}")
+    if int(mc_runs) != mc_runs or mc_runs < 0:
+        raise ValueError(f"mc_runs = {mc_runs!r}: the number of Monte Carlo runs must be an integer >= 0")
+    scenario = scenario_from_design(design) if scenario is None else scenario
+    scenario.check(design)
+    single = "vm" if backend == "auto" else backend
+    step = validation_step(design, certificate, scenario=scenario, backend=single)
+    base = run_baselines(design, scenario, backend=single, progress=progress)
+    cc = None
+    if crosscheck:
+        from .crosscheck import crosscheck as cvodes_crosscheck
+
+        cc = cvodes_crosscheck(design, step.trajectory, closed_loop=True, reference=scenario.reference)
+    mc = None
+    if mc_runs:
+        from .monte_carlo import monte_carlo
+
+        mc = monte_carlo(design, int(mc_runs), t_final=scenario.t_final, seed=scenario.seed, threads=threads,
+                         backend="compiled" if backend == "auto" else backend, processes=processes,
+                         progress=progress)
+    return SimulationReport(design=design, scenario=scenario, step=step, baselines=base, crosscheck=cc,
+                            monte_carlo=mc)
+
+
+def method_label(kind: str) -> str:
+    """The demo's label of a predictor kind: its registry label, with "(oracle baseline)" for an oracle.
+
+    Parameters
+    ----------
+    kind : str
+        A registered predictor kind.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> method_label("rollout"), method_label("true_model")
+    ('NN rollout', 'true model (oracle baseline)')
+    """
+    k = predictor_kind(kind)
+    return k.label + (" (oracle baseline)" if k.oracle else "")
+
+
+@dataclass(frozen=True)
+class MethodComparison:
+    """Every registered baseline predictor kind on the design's own scenario (``ncskit demo``).
+
+    Parameters
+    ----------
+    baselines : BaselineRun
+        The runs, labelled with each kind's registry label.
+    kinds : tuple of str
+        The predictor kind of each run, in table order.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> comparison = method_comparison(pendulum_design().with_(scenario={"t_final": 0.2}))
+    >>> comparison.kinds[0], list(comparison.runs())[-1]
+    ('rollout', 'true model (oracle baseline)')
+    """
+
+    baselines: BaselineRun
+    kinds: tuple
+
+    def runs(self) -> dict:
+        """The trajectories by the demo's labels (``method_label``), in table order.
+
+        Returns
+        -------
+        dict
+            Label -> Trajectory.
+        """
+        return {method_label(kind): self.baselines.trajectories[predictor_kind(kind).label] for kind in self.kinds}
+
+    def table(self) -> str:
+        """The steady-state errors, the largest input and the wall time of each run.
+
+        Returns
+        -------
+        str
+        """
+        after = self.baselines.after
+        header = f"{'method':32s} {'max|e|':>10s} {'RMS e':>10s} {'max obs err':>12s} {'max|u|':>8s} {'wall [s]':>9s}"
+        lines = [f"steady state (t >= {after:g} s), e = y - y_d(t-T):", header, "-" * len(header)]
+        for kind in self.kinds:
+            m = self.baselines.metrics[predictor_kind(kind).label]
+            lines.append(f"{method_label(kind):32s} {m['max_tracking']:10.4g} {m['rms_tracking']:10.4g} "
+                         f"{m['max_observer']:12.4g} {m['max_u']:8.3g} {m['wall_time']:9.2f}")
+        return "\n".join(lines)
+
+    def write(self, out) -> list:
+        """Plot the runs into ``demo_tracking.png``.
+
+        Parameters
+        ----------
+        out : OutputDir
+            Where to write.
+
+        Returns
+        -------
+        list of Path
+        """
+        from .plots import plot_comparison
+
+        return plot_comparison(self.runs(), out, stem="demo_tracking")
+
+
+def method_comparison(design, progress: bool = False) -> MethodComparison:
+    """Run every registered baseline predictor kind on the design's own scenario.
+
+    The steady-state window starts at min(10 s, half the horizon).
+
+    Parameters
+    ----------
+    design : Design
+    progress : bool
+        A tqdm bar on stderr.
+
+    Returns
+    -------
+    MethodComparison
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> comparison = method_comparison(pendulum_design().with_(scenario={"t_final": 0.2}))
+    >>> comparison.table().splitlines()[0]
+    'steady state (t >= 0.1 s), e = y - y_d(t-T):'
+    """
+    kinds = tuple(k.name for k in predictor_kinds() if k.baseline)
+    run = run_baselines(design, labels=[predictor_kind(k).label for k in kinds],
+                        after=min(10.0, design.scenario.t_final / 2), progress=progress)
+    return MethodComparison(baselines=run, kinds=kinds)

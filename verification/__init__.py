@@ -17,13 +17,13 @@ from .containment import ErrorBoxes
 from .delay_margin import certified_delay_margin
 from .filters import FilterGains
 from .prediction import PredictionBound, lemma2_prediction
-from .radius_curve import radius_curve
+from .radius_curve import radius_curve, radius_curve_table
 from .saturation import SaturationBound
 from .tracking import TrackingBound, theorem2_tracking
 
 __all__ = [
     "certify", "Certificate", "CERTIFICATE_FORMAT", "ERROR_RADII", "Check",
-    "certified_delay_margin", "radius_curve",
+    "certified_delay_margin", "radius_curve", "radius_curve_table",
     "Assumptions", "compute_assumptions",
     "ObserverBound", "theorem1a_observer",
     "AdaptiveBound", "theorem1b_adaptive", "FilterGains",

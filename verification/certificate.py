@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -9,7 +10,7 @@ import numpy as np
 from .checks import Check
 from .checks import _num as _f  # JSON-safe float: nan/inf as strings
 
-__all__ = ["Certificate", "CERTIFICATE_FORMAT", "ERROR_RADII", "jsonable_fields"]
+__all__ = ["Certificate", "CERTIFICATE_FORMAT", "ERROR_RADII", "jsonable_fields", "format_number"]
 
 CERTIFICATE_FORMAT = "ncskit-certificate/1"
 """The ``format`` of the certificate's JSON; ``Certificate.from_json`` reads only this one."""
@@ -17,6 +18,27 @@ CERTIFICATE_FORMAT = "ncskit-certificate/1"
 ERROR_RADII = ("observer", "prediction", "tracking")
 """The radii of the three state errors a simulation measures: observer ||x(t-T) - xi_hat(t)||, prediction
 ||x(t+T) - x_p(t)|| and tracking ||x(t) - x_d(t-T)|| (keys of ``Certificate.radii``, which holds more)."""
+
+
+def format_number(value) -> str:
+    """A number as the certificate's tables print it: 5 significant digits; inf and nan as they are.
+
+    Parameters
+    ----------
+    value : float
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> format_number(0.0214728), format_number(float("inf"))
+    ('0.021473', 'inf')
+    """
+    if isinstance(value, float) and (math.isinf(value) or math.isnan(value)):
+        return str(value)
+    return f"{value:.5g}"
 
 
 def jsonable_fields(record) -> dict:
@@ -101,6 +123,61 @@ class Certificate:
         list of Check
         """
         return [c for c in self.checks if not c.passed]
+
+    def table(self) -> str:
+        """Every check as a fixed-width row (name, pass/FAIL, value, relation, threshold, equation).
+
+        A feasibility check (``value < inf``: the value is finite exactly when its LMI was solved) reads
+        ``(feasible)``; a failed check is followed by its explanation.
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> from ncskit.verification.checks import Check
+        >>> cert = Certificate("0" * 64, True, [Check("lmi", True, 2.0, math.inf, "solved", "(T10)")], {}, 1.0,
+        ...                    0.0, np.eye(1), (0, 1))
+        >>> [line.split() for line in cert.table().splitlines()[::2]]
+        [['check', 'result', 'value', 'threshold', 'eq.'], ['lmi', 'pass', '2', '(feasible)', '(T10)']]
+        """
+        header = f"{'check':28s} {'result':6s} {'value':>12s}    {'threshold':<12s} {'eq.':7s}"
+        lines = [header, "-" * len(header)]
+        for c in self.checks:
+            relation, threshold = ("", "(feasible)") if c.threshold == math.inf and c.relation == "<" else \
+                (c.relation, format_number(c.threshold))
+            lines.append(f"{c.name:28s} {'pass' if c.passed else 'FAIL':6s} {format_number(c.value):>12s} "
+                         f"{relation:2s} {threshold:<12s} {c.equation:7s}")
+            if not c.passed:
+                lines.append(f"    {c.explanation}")
+        return "\n".join(lines)
+
+    def summary(self) -> str:
+        """The radii, alpha and beta, and the verdict with the count of checks that pass.
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> from ncskit.verification.checks import Check
+        >>> cert = Certificate("0" * 64, False, [Check("gain_condition", False, 2.0, 1.0, "too large", "(T7)")],
+        ...                    {"observer": math.inf}, 0.0, math.inf, np.eye(1), (0, 1))
+        >>> print(cert.summary())
+        radii: observer inf
+        V' <= -alpha V + beta with alpha = 0, beta = inf; certify took 0.00 s
+        <BLANKLINE>
+        FAILED: 0/1 checks pass (failed: gain_condition)
+        """
+        failed = self.failed()
+        verdict = f"{'PASSED' if self.passed else 'FAILED'}: {len(self.checks) - len(failed)}/{len(self.checks)} " \
+                  "checks pass" + ("" if self.passed else " (failed: " + ", ".join(c.name for c in failed) + ")")
+        return "\n".join([
+            "radii: " + ", ".join(f"{k} {format_number(v)}" for k, v in self.radii.items()),
+            f"V' <= -alpha V + beta with alpha = {format_number(self.alpha)}, beta = {format_number(self.beta)}; "
+            f"certify took {self.wall_time:.2f} s", "", verdict])
 
     def check(self, name: str) -> Check:
         """The check called ``name`` (KeyError when there is none).

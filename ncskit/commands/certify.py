@@ -2,21 +2,42 @@
 fails."""
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 
-def _fmt(v: float) -> str:
-    if isinstance(v, float) and (math.isinf(v) or math.isnan(v)):
-        return str(v)
-    return f"{v:.5g}"
-
-
 def run(args) -> int:
+    """Certify ``args.design``, print the table of checks, and optionally write the JSON and the radius curve.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``design``, ``json``, ``force``, ``starts``, ``rho``.
+
+    Returns
+    -------
+    int
+        0 when every check passes, 1 otherwise (bad input raises ``ValueError``/``FileExistsError``, which
+        ``ncskit.cli`` reports).
+
+    Examples
+    --------
+    >>> import argparse, contextlib, io
+    >>> args = argparse.Namespace(design="examples/pendulum.toml", json=None, force=False, starts=2, rho=None)
+    >>> with contextlib.redirect_stdout(io.StringIO()) as printed:
+    ...     status = run(args)  # doctest: +SKIP
+    >>> status, "PASSED: 21/21 checks pass" in printed.getvalue()  # doctest: +SKIP
+    (0, True)
+    """
     from ncskit.design import load_design
     from ncskit.export import OutputDir
-    from ncskit.verification import certify
+    from ncskit.verification import certify, radius_curve, radius_curve_table
 
+    rhos = None
+    if args.rho:
+        try:
+            rhos = [float(r) for r in args.rho.split(",")]
+        except ValueError:
+            raise ValueError(f"--rho {args.rho!r}: need comma-separated numbers, e.g. 0.001,0.005,0.01") from None
     design = load_design(args.design)
     target = None
     if args.json:
@@ -27,43 +48,33 @@ def run(args) -> int:
     cert = certify(design, starts=args.starts)
     print(f"ncskit certify: {args.design} (design {design.hash[:12]}, plant {design.plant.name}, "
           f"T = {design.timing.T * 1e3:g} ms, h = {design.timing.h * 1e3:g} ms)")
-    header = f"{'check':28s} {'result':6s} {'value':>12s}    {'threshold':<12s} {'eq.':7s}"
-    print(header)
-    print("-" * len(header))
-    for c in cert.checks:
-        # "value < inf" is a feasibility check: the value is finite exactly when the LMI was solved
-        relation, threshold = ("", "(feasible)") if c.threshold == math.inf and c.relation == "<" else \
-            (c.relation, _fmt(c.threshold))
-        print(f"{c.name:28s} {'pass' if c.passed else 'FAIL':6s} {_fmt(c.value):>12s} {relation:2s} "
-              f"{threshold:<12s} {c.equation:7s}")
-        if not c.passed:
-            print(f"    {c.explanation}")
-    print("\nradii: " + ", ".join(f"{k} {_fmt(v)}" for k, v in cert.radii.items()))
-    print(f"V' <= -alpha V + beta with alpha = {_fmt(cert.alpha)}, beta = {_fmt(cert.beta)}; "
-          f"certify took {cert.wall_time:.2f} s")
-    failed = cert.failed()
-    print(f"\n{'PASSED' if cert.passed else 'FAILED'}: {len(cert.checks) - len(failed)}/{len(cert.checks)} checks pass"
-          + ("" if cert.passed else " (failed: " + ", ".join(c.name for c in failed) + ")"))
+    print(cert.table())
+    print("\n" + cert.summary())
     if target is not None:
         target.write_text(cert.to_json())
         print(f"certificate: {target}")
-    if args.rho:
-        from ncskit.verification import radius_curve
-
-        try:
-            rhos = [float(r) for r in args.rho.split(",")]
-        except ValueError:
-            raise ValueError(f"--rho {args.rho!r}: need comma-separated numbers, e.g. 0.001,0.005,0.01") from None
+    if rhos:
         print("\nradii vs the ball radius rho (ball around the design's prior):")
-        print(f"{'rho':>8s} {'delta_bar':>10s} {'observer':>10s} {'prediction':>11s} {'tracking':>10s}  verdict")
-        for row in radius_curve(design, rhos, starts=args.starts):
-            verdict = "pass" if row["passed"] else "fails " + ", ".join(row["failed"])
-            print(f"{row['rho']:8.4g} {row['delta_bar']:10.4g} {row['observer']:10.4g} {row['prediction']:11.4g} "
-                  f"{row['tracking']:10.4g}  {verdict}")
+        print(radius_curve_table(radius_curve(design, rhos, starts=args.starts)))
     return 0 if cert.passed else 1
 
 
 def register(sub) -> None:
+    """Add the ``certify`` sub-command to ``sub``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers object of the ``ncskit`` parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="ncskit")
+    >>> register(parser.add_subparsers(dest="command"))
+    >>> parser.parse_args(["certify", "examples/pendulum.toml", "--starts", "2"]).starts
+    2
+    """
     p = sub.add_parser("certify", help="check every condition of the proof (docs/theory.md) for a design file")
     p.add_argument("design", help="design TOML, e.g. examples/pendulum.toml")
     p.add_argument("--json", metavar="OUT", help="write the certificate as JSON to OUT")

@@ -1,42 +1,40 @@
 """``ncskit demo``: the pendulum benchmark with every predictor, the certificate, its validation and the C export."""
 from __future__ import annotations
 
-import sys
-
-
-def demo_methods() -> list[tuple[str, str]]:
-    """(label, predictor kind) of every method the demo runs: the registered baseline kinds, oracles marked."""
-    from ncskit.design import predictor_kinds
-
-    return [(k.label + (" (oracle baseline)" if k.oracle else ""), k.name) for k in predictor_kinds() if k.baseline]
-
 
 def run(args) -> int:
-    from tqdm import tqdm
+    """Run the demo on ``args.design`` (default: the shipped pendulum) and write its files into ``args.out``.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``design``, ``out``, ``force``, ``no_certify``.
+
+    Returns
+    -------
+    int
+        0 on success (errors raise ``ValueError``/``FileExistsError``, which ``ncskit.cli`` reports).
+
+    Examples
+    --------
+    >>> import argparse, contextlib, io, tempfile
+    >>> args = argparse.Namespace(design=None, out=tempfile.mkdtemp(), force=False, no_certify=True)
+    >>> with contextlib.redirect_stdout(io.StringIO()) as printed:
+    ...     status = run(args)  # doctest: +SKIP
+    >>> status, "classic Smith" in printed.getvalue()  # doctest: +SKIP
+    (0, True)
+    """
     from ncskit.design import load_design, pendulum_design
     from ncskit.export import OutputDir
-    from ncskit.simulation.networked import simulate, tracking_metrics
-    from ncskit.simulation.plots import plot_comparison
+    from ncskit.simulation import method_comparison
 
     design = load_design(args.design) if args.design else pendulum_design()
     out = OutputDir(args.out, overwrite=args.force)
     print(f"ncskit demo: plant {design.plant.name}, T = {design.timing.T * 1e3:g} ms each way, "
           f"h = {design.timing.h * 1e3:g} ms, {design.scenario.t_final:g} s, design {design.hash[:12]}")
-    runs = {}
-    for label, kind in tqdm(demo_methods(), desc="simulating", unit="method", file=sys.stderr):
-        runs[label] = simulate(design.with_(predictor={"kind": kind}))
-    after = min(10.0, design.scenario.t_final / 2)
-    header = f"{'method':32s} {'max|e|':>10s} {'RMS e':>10s} {'max obs err':>12s} {'max|u|':>8s} {'wall [s]':>9s}"
-    print(f"\nsteady state (t >= {after:g} s), e = y - y_d(t-T):")
-    print(header)
-    print("-" * len(header))
-    for label, tr in runs.items():
-        m = tracking_metrics(tr, after)
-        print(f"{label:32s} {m['max_tracking']:10.4g} {m['rms_tracking']:10.4g} {m['max_observer']:12.4g} "
-              f"{m['max_u']:8.3g} {m['wall_time']:9.2f}")
-    written = plot_comparison(runs, out, stem="demo_tracking")
-    print("\nplots: " + ", ".join(str(p) for p in written))
+    comparison = method_comparison(design, progress=True)
+    print("\n" + comparison.table())
+    print("\nplots: " + ", ".join(str(p) for p in comparison.write(out)))
     if not args.no_certify:
         cert = _certificate(design, out)
         _validation(design, cert, out)
@@ -46,15 +44,14 @@ def run(args) -> int:
 
 
 def _certificate(design, out):
-    from ncskit.simulation.validation import RADII
-    from ncskit.verification import certify
+    from ncskit.verification import ERROR_RADII, certify
 
     cert = certify(design)
     failed = cert.failed()
     print(f"\ncertificate: {len(cert.checks) - len(failed)}/{len(cert.checks)} checks pass "
           f"({'PASSED' if cert.passed else 'FAILED: ' + ', '.join(c.name for c in failed)}), "
           f"{cert.wall_time:.1f} s")
-    print("  radii: " + ", ".join(f"{k} {cert.radii[k]:.4g}" for k in RADII))
+    print("  radii: " + ", ".join(f"{k} {cert.radii[k]:.4g}" for k in ERROR_RADII))
     path = out.claim("certificate.json")
     path.write_text(cert.to_json())
     print(f"  written to {path} (all checks: `ncskit certify FILE`)")
@@ -62,8 +59,7 @@ def _certificate(design, out):
 
 
 def _validation(design, cert, out):
-    from ncskit.simulation.plots import plot_run
-    from ncskit.simulation.report import validation_step
+    from ncskit.simulation import plot_run, validation_step
 
     step = validation_step(design, certificate=cert)
     print("\ncertificate validation on the simulated run:")
@@ -121,6 +117,21 @@ def _print_notebooks() -> None:
 
 
 def register(sub) -> None:
+    """Add the ``demo`` sub-command to ``sub``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers object of the ``ncskit`` parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="ncskit")
+    >>> register(parser.add_subparsers(dest="command"))
+    >>> parser.parse_args(["demo", "--no-certify"]).no_certify
+    True
+    """
     p = sub.add_parser("demo", help="run the pendulum benchmark with every predictor and plot it")
     p.add_argument("design", nargs="?", help="design TOML (default: the shipped pendulum design)")
     p.add_argument("--out", default="ncskit-out", help="output directory (default ./ncskit-out)")
