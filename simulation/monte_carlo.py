@@ -25,10 +25,11 @@ import numpy as np
 
 from ncskit.design.closed_loop import initial_loop_state
 from ncskit.design.layout import diag_layout
+from ncskit.verification.certificate import ERROR_RADII
 
 from .networked import error_norms
 from .scenario import Disturbance, sample_initial_states
-from .validation import RADII, check_radius
+from .validation import check_radius
 
 __all__ = ["MonteCarloResult", "monte_carlo", "validate_monte_carlo", "MonteCarloRadius"]
 
@@ -246,7 +247,7 @@ def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
     # the diagnostics' x, xi_hat and x_p, gathered in one copy per chunk
     fields = np.concatenate([np.arange(lay.size)[lay.slice(name)] for name in ("x", "xi_hat", "x_p")])
     runs = len(seeds)
-    env = {name: np.full((runs, W), np.nan) for name in RADII}
+    env = {name: np.full((runs, W), np.nan) for name in ERROR_RADII}
     diverged = np.zeros(runs, dtype=bool)
     base = _run_function(design, per_call, job.backend)
     size, n_ref, n_diag = base.size1_in(0), base.size1_in(1), base.size1_out(1)
@@ -324,13 +325,13 @@ def _run_in_processes(job: _Job, x0s, seeds, processes: int, bar=None):
     parts = np.array_split(np.arange(len(seeds)), min(processes, len(seeds)))
     _FORKED["job"] = job
     _FORKED["blocks"] = [(x0s[p], seeds[p]) for p in parts]
-    env = {name: np.full((len(seeds), job.W), np.nan) for name in RADII}
+    env = {name: np.full((len(seeds), job.W), np.nan) for name in ERROR_RADII}
     diverged = np.zeros(len(seeds), dtype=bool)
     try:
         with ProcessPoolExecutor(max_workers=len(parts), mp_context=mp.get_context("fork")) as pool:
             for index, (e, dv) in pool.map(_block_worker, range(len(parts))):
                 rows = parts[index]
-                for name in RADII:
+                for name in ERROR_RADII:
                     env[name][rows] = e[name]
                 diverged[rows] = dv
                 if bar is not None:
@@ -446,7 +447,7 @@ def validate_monte_carlo(mc: MonteCarloResult, certificate, t_ultimate: float | 
     if t_ultimate is None:
         t_ultimate = mc.t.size * mc.stride * mc.h / 2  # half the horizon, as for single runs
     out = {}
-    for name in RADII:
+    for name in ERROR_RADII:
         r = float(certificate.radii[name])
         checks = [check_radius(name, mc.t, mc.envelopes[name][i], r, t_ultimate) for i in range(mc.runs)]
         worst = max(c.ultimate_bound for c in checks)

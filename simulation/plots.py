@@ -7,7 +7,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .validation import RADII  # noqa: E402
+from ncskit.verification.certificate import ERROR_RADII  # noqa: E402
 
 __all__ = ["plot_comparison", "plot_run", "plot_mc_envelope"]
 
@@ -35,7 +35,7 @@ def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",
     --------
     >>> import tempfile
     >>> from ncskit.design import pendulum_design
-    >>> from ncskit.output_dir import OutputDir
+    >>> from ncskit.export import OutputDir
     >>> from ncskit.simulation.networked import simulate
     >>> out = OutputDir(tempfile.mkdtemp())
     >>> [p.name for p in plot_comparison({"NN": simulate(pendulum_design(), t_final=0.2)}, out)]
@@ -95,7 +95,7 @@ def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf
     --------
     >>> import tempfile
     >>> from ncskit.design import pendulum_design
-    >>> from ncskit.output_dir import OutputDir
+    >>> from ncskit.export import OutputDir
     >>> from ncskit.simulation.networked import simulate
     >>> written = plot_run(simulate(pendulum_design(), t_final=0.2), OutputDir(tempfile.mkdtemp()))
     >>> sorted(p.suffix for p in written)
@@ -172,14 +172,14 @@ def plot_mc_envelope(mc, out, radii=None, stem: str = "mc_envelope", formats=("p
     --------
     >>> import tempfile
     >>> from ncskit.design import pendulum_design
-    >>> from ncskit.output_dir import OutputDir
+    >>> from ncskit.export import OutputDir
     >>> from ncskit.simulation.monte_carlo import monte_carlo
     >>> mc = monte_carlo(pendulum_design(), 2, t_final=0.2, backend="vm", progress=False)
     >>> len(plot_mc_envelope(mc, OutputDir(tempfile.mkdtemp()), {"tracking": 0.4}))
     2
     """
-    fig, axes = plt.subplots(len(RADII), 1, figsize=(9, 9), sharex=True)
-    for ax, name in zip(axes, RADII):
+    fig, axes = plt.subplots(len(ERROR_RADII), 1, figsize=(9, 9), sharex=True)
+    for ax, name in zip(axes, ERROR_RADII):
         env = mc.envelopes[name]
         import warnings
 

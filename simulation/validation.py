@@ -34,9 +34,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ncskit.verification.certificate import ERROR_RADII as RADII  # the certified radii a run can check
+from ncskit.verification.certificate import ERROR_RADII  # the certified radii a run can check
 
-__all__ = ["RADII", "RadiusCheck", "LyapunovCheck", "Validation", "check_radius", "check_lyapunov",
+__all__ = ["RadiusCheck", "LyapunovCheck", "Validation", "check_radius", "check_lyapunov",
            "validate", "error_signals", "comparison_bound"]
 
 REL_TOL = 1e-9
@@ -407,7 +407,7 @@ def error_signals(traj) -> dict:
     Returns
     -------
     dict
-        Radius name (``RADII``) -> (N,) array, NaN where undefined.
+        Radius name (``ERROR_RADII``) -> (N,) array, NaN where undefined.
 
     Examples
     --------
@@ -458,7 +458,7 @@ def validate(traj, certificate, t_ultimate: float | None = None, check_hash: boo
         h = float(traj.t[1] - traj.t[0]) if traj.t.size > 1 else 0.0
         t_ultimate = float(traj.t[0] + traj.t.size * h / 2)
     radii = {}
-    for name in RADII:
+    for name in ERROR_RADII:
         if name not in certificate.radii:
             raise ValueError(f"validate: certificate has no radius {name!r} (has {sorted(certificate.radii)})")
         radii[name] = check_radius(name, traj.t, signals[name], certificate.radii[name], t_ultimate)
