@@ -234,3 +234,4 @@ def pendulum_fast_design():
 
 
 BENCHMARK_DESIGNS = {"pendulum": pendulum_design, "van_der_pol": van_der_pol_design, "third_order": third_order_design}
+"""The shipped benchmark designs by name (each the design of ``examples/<name>.toml``)."""

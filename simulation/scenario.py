@@ -23,6 +23,7 @@ __all__ = ["Disturbance", "DISTURBANCE_KINDS", "Scenario", "scenario_from_design
            "SCENARIO_NAMES", "sample_initial_states"]
 
 SCENARIO_NAMES = ("default", "sine", "step", "random", "none")
+"""The scenarios ``named_scenario`` builds around a design (``ncskit simulate --scenario``)."""
 
 
 @dataclass(frozen=True)

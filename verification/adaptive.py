@@ -28,6 +28,12 @@ class AdaptiveBound:
         The decay rate alpha = min(sigma gamma, 1.9 decay(A_o)) of V_b.
     nu_b : float
         The (T10) multiplier nu (inf when infeasible).
+
+    Examples
+    --------
+    >>> bound = AdaptiveBound(adaptive_output=2.5e-4, adaptive_weights=8e-3, alpha_b=20.0, nu_b=2.6e-3)
+    >>> bound.alpha_b
+    20.0
     """
 
     adaptive_output: float
@@ -99,6 +105,17 @@ def theorem1b_adaptive(design, asm, observer, filt) -> tuple:
     -------
     (list of Check, AdaptiveBound)
         The checks ``adaptive_leakage``, ``adaptive_lmi``, ``learning_rate_swap`` and the bounds.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, theorem1a_observer
+    >>> from ncskit.verification.filters import filter_gains
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> checks, adaptive = theorem1b_adaptive(d, asm, theorem1a_observer(d, asm)[1], filter_gains(d))
+    >>> [c.name for c in checks], all(c.passed for c in checks), adaptive.alpha_b
+    (['adaptive_leakage', 'adaptive_lmi', 'learning_rate_swap'], True, 20.0)
     """
     g = design.gains
     ad = design.adaptation

@@ -168,6 +168,15 @@ def weight_parts(design, W) -> tuple:
     -------
     (W_f, W_g) : tuple of ndarray
         Each of length ``design.basis.size``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> W_f, W_g = weight_parts(d, np.arange(d.regressor_size, dtype=float))
+    >>> W_f.size == W_g.size == d.basis.size, float(W_g[0]) == d.basis.size
+    (True, True)
     """
     from ncskit.design.layout import weight_layout
 
@@ -190,6 +199,15 @@ def join_weights(design, W_f, W_g) -> np.ndarray:
     Returns
     -------
     ndarray of length ``design.regressor_size``
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> W = np.arange(d.regressor_size, dtype=float)
+    >>> bool(np.array_equal(join_weights(d, *weight_parts(d, W)), W))
+    True
     """
     return W_f if design.adaptation.learn == "f_only" else np.concatenate([W_f, W_g])
 
@@ -212,7 +230,7 @@ def set_radius(design, size: int) -> float:
     --------
     >>> from ncskit.design import pendulum_design
     >>> d = pendulum_design()
-    >>> set_radius(d, d.regressor_size) == d.adaptation.radius
+    >>> set_radius(d, d.regressor_size) == d.adaptation.rho
     True
     """
     ad = design.adaptation
@@ -242,6 +260,13 @@ def assumption_checks(design, asm: Assumptions) -> list:
     -------
     list of Check
         ``assumption_g_bounds`` and ``projection_contains_W_star``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> [(c.name, c.passed) for c in assumption_checks(d, compute_assumptions(d))]
+    [('assumption_g_bounds', True), ('projection_contains_W_star', True)]
     """
     plant = design.plant
     X = plant.omega.grid(41)

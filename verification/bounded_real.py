@@ -47,6 +47,13 @@ class ObserverBound:
         2 a and mu delta_bar^2 (T9).
     V0 : float
         Bound of V_e(t0) on the initial error set.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bound = robust_observer(np.array([[-2.0]]), np.array([1.0]), 1.0, 0.1, np.zeros(1), 0.0)
+    >>> isinstance(bound, ObserverBound), bool(np.isclose(bound.level, bound.beta / bound.alpha))
+    (True, True)
     """
 
     a: float
@@ -163,6 +170,13 @@ def gain_condition(A_o, b, K, L_h):
     -------
     (Check, ndarray)
         The check ``gain_condition`` and A_K.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> check, A_K = gain_condition(np.array([[-2.0]]), np.array([1.0]), np.array([0.0]), 1.0)
+    >>> check.passed, round(check.threshold, 6)  # 1 / ||1/(s+2)||_inf = 2
+    (True, 2.0)
     """
     A_K = A_o + np.outer(b, K)
     hurwitz = bool(np.max(np.linalg.eigvals(A_K).real) < 0)
@@ -280,6 +294,15 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float) -> ObserverBound 
     -------
     ObserverBound or None
         None when A_K is not Hurwitz or (T8) is infeasible on the whole grid of a.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bound = robust_observer(np.array([[-2.0]]), np.array([1.0]), 1.0, 0.1, np.zeros(1), 0.0)
+    >>> bool(0.1 <= bound.r_e < 0.101)  # e' = -2e + w + delta, |w| <= |e|, |delta| <= 0.1: limsup |e| <= 0.1
+    True
+    >>> robust_observer(np.array([[1.0]]), np.array([1.0]), 1.0, 0.1, np.zeros(1), 0.0) is None
+    True
     """
     # golden-section search on log a over (0, a_hi); a_hi below the decay rate of A_K
     a_hi = 0.999 * float(-np.max(np.linalg.eigvals(A_K).real))
@@ -334,6 +357,15 @@ def theorem1a_observer(design, asm) -> tuple:
     -------
     (list of Check, ObserverBound or None)
         The checks ``gain_condition`` and ``robust_observer_lmi``; the bound, None when either fails.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions
+    >>> d = pendulum_design()
+    >>> checks, bound = theorem1a_observer(d, compute_assumptions(d))
+    >>> [(c.name, c.passed) for c in checks], bool(bound.r_e < 0.05)
+    ([('gain_condition', True), ('robust_observer_lmi', True)], True)
     """
     g = design.gains
     c_gain, A_K = gain_condition(g.A_o, g.b, asm.K, asm.L_h)

@@ -50,6 +50,13 @@ def certified_radii(observer: ObserverBound | None, prediction: PredictionBound 
     dict
         "observer", "observer_all_time", "output", "prediction", "sliding", "tracking", "adaptive_output",
         "adaptive_weights".
+
+    Examples
+    --------
+    >>> from ncskit.verification.adaptive import AdaptiveBound
+    >>> radii = certified_radii(None, None, None, AdaptiveBound(2.5e-4, 8e-3, 20.0, 2.6e-3))
+    >>> radii["observer"], radii["adaptive_output"]  # without Theorem 1 (a) every radius it gives is inf
+    (inf, 0.00025)
     """
     inf = math.inf
     return {

@@ -25,6 +25,14 @@ class ErrorBoxes:
         Ultimate |e_p,i|, e_p = x(t+T) - x_p(t) (Lemma 2).
     tracking : ndarray
         Ultimate |eps_i|, eps = x(t+T) - x_d(t) (T16).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> boxes = ErrorBoxes(observer=np.full(2, 0.01), observer_all_time=np.full(2, 0.1),
+    ...                    prediction=np.full(2, 0.05), tracking=np.full(2, 0.2))
+    >>> boxes.tracking.tolist()
+    [0.2, 0.2]
     """
 
     observer: np.ndarray
@@ -46,6 +54,13 @@ def error_boxes(design, observer, prediction, tracking) -> ErrorBoxes:
     Returns
     -------
     ErrorBoxes
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> boxes = error_boxes(pendulum_design(), None, None, None)  # no bounds: every box is infinite
+    >>> boxes.observer.tolist()
+    [inf, inf]
     """
     inf = np.full(design.n, math.inf)
     return ErrorBoxes(
@@ -65,6 +80,12 @@ def tube_room(design) -> np.ndarray:
     Returns
     -------
     (n,) ndarray
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> tube_room(pendulum_design()).round(4).tolist()  # Omega = +-0.6 x +-1.5 around y_d = (pi/30) sin t
+    [0.4953, 1.3953]
     """
     n = design.n
     ref = design.reference
@@ -89,6 +110,15 @@ def containment_checks(design, boxes: ErrorBoxes) -> list:
     -------
     list of Check
         ``containment_ultimate`` and ``containment_initial``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ncskit.design import pendulum_design
+    >>> small = np.full(2, 0.01)
+    >>> checks = containment_checks(pendulum_design(), ErrorBoxes(small, small, small, small))
+    >>> [(c.name, c.passed) for c in checks]
+    [('containment_ultimate', True), ('containment_initial', True)]
     """
     room = tube_room(design)
     need = boxes.tracking + np.maximum(boxes.observer, boxes.prediction)

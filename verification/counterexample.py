@@ -81,6 +81,17 @@ def observer_counterexample(design, observer, starts: int = 10, seed: int = 1) -
     -------
     Check
         Passes when the largest value found is <= 0; otherwise it reports the point.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, theorem1a_observer
+    >>> d = pendulum_design()
+    >>> observer = theorem1a_observer(d, compute_assumptions(d))[1]
+    >>> observer_counterexample(d, observer, starts=2).passed
+    True
+    >>> observer_counterexample(d, None).passed  # no claimed bound, nothing to test
+    False
     """
     n, p = design.n, design.regressor_size
     plant = design.plant
@@ -139,6 +150,16 @@ def controller_counterexample(design, tracking, prediction, starts: int = 10, se
     -------
     Check
         Passes when the largest value found is <= 0; otherwise it reports the point.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, lemma2_prediction, theorem1a_observer, theorem2_tracking
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> prediction = lemma2_prediction(d, asm, theorem1a_observer(d, asm)[1])[1]
+    >>> controller_counterexample(d, theorem2_tracking(d, asm, prediction), prediction, starts=2).passed
+    True
     """
     n, p = design.n, design.regressor_size
     plant = design.plant

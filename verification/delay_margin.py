@@ -50,6 +50,12 @@ def certified_delay_margin(design, T_max: float | None = None, starts: int = 4) 
     -------
     float
         The delay margin in seconds; 0.0 when even T = h fails.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> round(certified_delay_margin(pendulum_design()), 3)  # doctest: +SKIP
+    0.058
     """
     from .certifier import certify
 

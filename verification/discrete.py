@@ -56,6 +56,16 @@ def discrete_checks(design, asm, filt) -> list:
     -------
     list of Check
         ``discrete_observer_stable``, ``discrete_filter_stable``, ``discrete_leakage``, ``discrete_gradient_step``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions
+    >>> from ncskit.verification.filters import filter_gains
+    >>> d = pendulum_design()
+    >>> [(c.name, c.passed) for c in discrete_checks(d, compute_assumptions(d), filter_gains(d))]  # doctest: +NORMALIZE_WHITESPACE
+    [('discrete_observer_stable', True), ('discrete_filter_stable', True), ('discrete_leakage', True),
+     ('discrete_gradient_step', True)]
     """
     g = design.gains
     t = design.timing

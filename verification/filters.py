@@ -73,6 +73,11 @@ class FilterGains:
         2-norm of the per-state L1 gains of (sI - A_N)^-1 B_N: ||zeta||_F <= Z1 sup ||psi||.
     C1 : float
         2-norm of the per-input L1 gains of C_N (sI - A_N)^-1.
+
+    Examples
+    --------
+    >>> FilterGains(N1=0.01, Z1=0.01, C1=0.01).N1
+    0.01
     """
 
     N1: float
@@ -91,6 +96,15 @@ def filter_gains(design) -> FilterGains:
     -------
     FilterGains
         ``FilterGains(1, 0, 0)`` for n = 1 (no filter).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> d.observer.filter_roots  # N(s) = s + 100: its L1 gain is 1/100 (inflated by the upper Riemann sum)
+    (-100.0,)
+    >>> bool(0.01 <= filter_gains(d).N1 < 0.0101)
+    True
     """
     g = design.gains
     if design.n == 1:

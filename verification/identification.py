@@ -61,6 +61,14 @@ def record_experiment(design, t_final: float = 20.0, u_limit: float = 40.0) -> n
     -------
     (N, 3) ndarray
         Rows (t, y, u) at the samples of period h.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ncskit.design import pendulum_design
+    >>> rows = record_experiment(pendulum_design(), t_final=0.5)
+    >>> rows.shape, bool(np.allclose(rows, load_experiment("pendulum")[:500], atol=1e-6))  # the shipped data
+    ((500, 3), True)
     """
     if design.n != 2:
         raise ValueError("record_experiment: the shipped experiment is for second-order plants")
@@ -102,6 +110,11 @@ def load_experiment(plant_name: str) -> np.ndarray:
     -------
     (N, 3) ndarray
         Rows (t, y, u).
+
+    Examples
+    --------
+    >>> load_experiment("pendulum").shape  # 20 s at h = 1 ms
+    (20000, 3)
     """
     path = data_path(plant_name)
     if not path.is_file():
@@ -122,6 +135,14 @@ def identify_prior(design, data: np.ndarray | None = None) -> np.ndarray:
     Returns
     -------
     ndarray of length ``design.regressor_size``
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> bool(np.array_equal(identify_prior(d), d.adaptation.prior))  # the shipped design's prior is this fit
+    True
     """
     if design.n != 2:
         raise ValueError("identify_prior: implemented for second-order plants")

@@ -28,6 +28,12 @@ class PredictionBound:
         The weight of the logarithmic norm (T13).
     nu : float
         The P-weighted logarithmic norm over the Jacobian box, re-checked with numpy.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> PredictionBound(r_p=0.1, r_pP=0.1, P=np.eye(2), nu=-1.0).box.tolist()
+    [0.1, 0.1]
     """
 
     r_p: float
@@ -80,6 +86,15 @@ def lognorm_lmi(mats, nu):
     (P, nu_P) or None
         P and the logarithmic norm it achieves by a numpy re-check (never smaller than ``nu``); None when
         infeasible.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> P, nu_P = lognorm_lmi([np.diag([-1.0, -2.0])], -1.0)
+    >>> bool(np.allclose(P, np.eye(2), atol=1e-6)), round(nu_P, 6)
+    (True, -1.0)
+    >>> lognorm_lmi([np.diag([-1.0, -2.0])], -1.5) is None  # below the largest eigenvalue: infeasible
+    True
     """
     n = mats[0].shape[0]
     P = cp.Variable((n, n), symmetric=True)
@@ -126,6 +141,15 @@ def prediction_bound(A_s, b, J_lo, J_hi, horizon, delta_bar, P_e, level) -> Pred
     -------
     PredictionBound or None
         None when (T13) is infeasible for every nu of the grid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> # e' = -e + delta over H = 0.1 from ||e|| <= 0.1, |delta| <= 0.1: ||e_p|| <= 0.1
+    >>> bound = prediction_bound(np.array([[-1.0]]), np.array([1.0]), np.zeros(1), np.zeros(1), 0.1, 0.1,
+    ...                          np.eye(1), 0.01)
+    >>> bool(0.1 <= bound.r_p < 0.1002)
+    True
     """
     mats = [A_s + np.outer(b, th) for th in box_vertices(J_lo, J_hi)]
     # smallest possible nu: the largest real part of the vertex eigenvalues
@@ -166,6 +190,16 @@ def lemma2_prediction(design, asm, observer) -> tuple:
     -------
     (Check, PredictionBound or None)
         The check ``prediction_lognorm`` and the bound (None without an observer bound or when infeasible).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, theorem1a_observer
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> check, bound = lemma2_prediction(d, asm, theorem1a_observer(d, asm)[1])
+    >>> check.name, check.passed, bool(bound.r_p < 0.2)
+    ('prediction_lognorm', True, True)
     """
     g = design.gains
     horizon = 2 * design.timing.T

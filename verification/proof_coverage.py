@@ -16,8 +16,6 @@ COVERED = {
 """Values of these settings the proofs cover; everything else is empirical only. Which predictor kinds they cover
 is said by each kind's registry entry (``ncskit.design.predictors``)."""
 
-# The settings fields whose meaning the proofs account for. A field added later (e.g. a new controller variant)
-# is covered only while it keeps its default value, which by the rule for new settings keeps the analysed behaviour.
 KNOWN_FIELDS = {
     "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params"},
     "timing": {"h", "T", "rk4_substeps"},
@@ -30,10 +28,33 @@ KNOWN_FIELDS = {
     "reference": {"amplitude", "omega", "offset"},
     "scenario": {"t_final", "x0", "xhat0", "disturbance", "d_amplitude", "d_omega", "initial_radius", "seed"},
 }
+"""The settings fields whose meaning the proofs account for, by design attribute. A field added later (e.g. a new
+controller variant) is covered only while it keeps its default value: a new setting's default must keep the analysed
+behaviour (docs/design.md, "Adding a setting")."""
 
 
 def covered_by_proof(design) -> Check:
-    """Fail, with the reason, when the design uses a variant outside Theorems 1-2."""
+    """Check ``covered_by_proof`` (T0): fail, naming each reason, when the design uses a variant outside Theorems 1-2.
+
+    Parameters
+    ----------
+    design : ncskit.design.Design
+
+    Returns
+    -------
+    Check
+        Its value is the number of reasons (0 when the design is covered).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> covered_by_proof(d).passed
+    True
+    >>> check = covered_by_proof(d.with_(predictor={"kind": "smith"}))
+    >>> check.passed, check.value
+    (False, 1.0)
+    """
     reasons = []
     kind = predictor_kind(design.predictor.kind)
     if not kind.covered:

@@ -38,6 +38,12 @@ class SaturationBound:
         Lower bound of the clipped sign(g) g_hat.
     bound : float
         The bound of |u_raw|.
+
+    Examples
+    --------
+    >>> b = SaturationBound(tube=1.76, linear=12.6, model_error=0.23, g_hat_min=1.13, bound=(1.76 + 12.6 + 0.23) / 1.13)
+    >>> round(b.bound, 2)
+    12.91
     """
 
     tube: float
@@ -66,6 +72,16 @@ def clip_interval(design, asm) -> tuple:
     Returns
     -------
     (lo, hi) : tuple of float
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> lo, hi = clip_interval(d, asm)
+    >>> bool(d.controller.g_lo < lo < hi)
+    True
     """
     sgn = design.plant.g_sign
     ad = design.adaptation
@@ -88,6 +104,15 @@ def clip_inactive(design, asm) -> Check:
     Returns
     -------
     Check
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> clip_inactive(d, asm).passed
+    True
     """
     plant = design.plant
     ctl = design.controller
@@ -113,6 +138,12 @@ def tube_sup(design, phases: int = 3601) -> float:
     Returns
     -------
     float
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> round(tube_sup(pendulum_design()), 3)  # the pendulum's |f(x_d) - y_d''| along y_d = (pi/30) sin t
+    1.755
     """
     n = design.n
     ph = ca.SX.sym("ph")
@@ -143,6 +174,18 @@ def saturation_bound(design, asm, tracking, prediction) -> SaturationBound:
     Returns
     -------
     SaturationBound
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, lemma2_prediction, theorem1a_observer, theorem2_tracking
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> prediction = lemma2_prediction(d, asm, theorem1a_observer(d, asm)[1])[1]
+    >>> tracking = theorem2_tracking(d, asm, prediction)
+    >>> bound = saturation_bound(d, asm, tracking, prediction)
+    >>> bool(bound.bound < d.plant_settings.u_max)
+    True
     """
     n = design.n
     ctl = design.controller
@@ -181,6 +224,17 @@ def saturation_ipopt_max(design, tracking, prediction, starts: int = 6, seed: in
     -------
     float
         inf when the ultimate set is unbounded (r_track not finite or >= 1e3).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, lemma2_prediction, theorem1a_observer, theorem2_tracking
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> prediction = lemma2_prediction(d, asm, theorem1a_observer(d, asm)[1])[1]
+    >>> tracking = theorem2_tracking(d, asm, prediction)
+    >>> bool(saturation_ipopt_max(d, tracking, prediction, starts=2) <= saturation_bound(d, asm, tracking, prediction).bound)
+    True
     """
     n, p = design.n, design.regressor_size
     rho = design.adaptation.rho
@@ -226,6 +280,17 @@ def saturation_inactive(design, asm, tracking, prediction, starts: int = 6, seed
     Returns
     -------
     Check
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, lemma2_prediction, theorem1a_observer, theorem2_tracking
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> prediction = lemma2_prediction(d, asm, theorem1a_observer(d, asm)[1])[1]
+    >>> tracking = theorem2_tracking(d, asm, prediction)
+    >>> saturation_inactive(d, asm, tracking, prediction, starts=2).passed
+    True
     """
     u_max = design.plant.u_max
     bound = saturation_bound(design, asm, tracking, prediction).bound
@@ -255,6 +320,17 @@ def saturation_checks(design, asm, tracking, prediction, starts: int = 6, seed: 
     Returns
     -------
     list of Check
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, lemma2_prediction, theorem1a_observer, theorem2_tracking
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> prediction = lemma2_prediction(d, asm, theorem1a_observer(d, asm)[1])[1]
+    >>> tracking = theorem2_tracking(d, asm, prediction)
+    >>> [(c.name, c.passed) for c in saturation_checks(d, asm, tracking, prediction, starts=2)]
+    [('clip_inactive', True), ('saturation_inactive', True)]
     """
     if tracking is None or prediction is None:
         return [make_check("clip_inactive", math.inf, 0.0, ">", "no ultimate set (earlier condition failed)",

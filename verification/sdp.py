@@ -20,6 +20,14 @@ def solve(problem: cp.Problem) -> str:
     -------
     str
         The cvxpy status of the last attempt.
+
+    Examples
+    --------
+    >>> import cvxpy as cp
+    >>> x = cp.Variable()
+    >>> status = solve(cp.Problem(cp.Minimize(x), [x >= 1]))
+    >>> status, round(float(x.value), 6)
+    ('optimal', 1.0)
     """
     for solver, kw in (("CLARABEL", {}), ("SCS", {"eps": 1e-9, "max_iters": 20000})):
         try:

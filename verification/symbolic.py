@@ -54,6 +54,17 @@ def control_law(design, x_p, r, W):
     -------
     (u, u_raw, g_clip, f_hat, s) : tuple of casadi.SX
         The saturated and the raw input, the clipped g_hat, f_hat and the sliding variable.
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> x_p, W, phase = ca.SX.sym("x_p", 2), ca.SX.sym("W", d.regressor_size), ca.SX.sym("phase")
+    >>> u, u_raw, g_clip, f_hat, s = control_law(d, x_p, reference_at_phase(d, phase), W)
+    >>> law = ca.Function("law", [x_p, W, phase], [u, u_raw])
+    >>> [float(v) for v in law([0.5, 0.0], d.prior, 0.0)][0] == -d.plant_settings.u_max  # saturated far off
+    True
     """
     from ncskit.design.closed_loop import _control_law
     from ncskit.design.model import NNModel
@@ -72,6 +83,16 @@ def projection_set_constraints(design, W) -> list:
     Returns
     -------
     list of casadi.SX
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> W = ca.SX.sym("W", d.regressor_size)
+    >>> [g] = projection_set_constraints(d, W)  # the ball ||W - W0||^2 - rho^2 <= 0
+    >>> float(ca.Function("g", [W], [g])(d.prior)) == -d.adaptation.rho ** 2
+    True
     """
     ad = design.adaptation
     if ad.projection == "ball":

@@ -33,6 +33,15 @@ class TrackingBound:
         max over the vertices of ||c_G + theta||_{P^-1}.
     Lam_e_p : float
         Bound of |Lambda^T e_p|: ||Lambda||_{P^-1} r_pP.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> B, k = 5.6, 10.0
+    >>> b = TrackingBound(r_s=B / k, bracket=B, track_box=np.array([0.06, 0.42]), r_track=0.424,
+    ...                   gains=np.array([0.01, 0.075]), lip=40.0, Lam_e_p=1.0)
+    >>> round(b.r_s, 6)
+    0.56
     """
 
     r_s: float
@@ -109,6 +118,13 @@ def sliding_gain_vector(design) -> np.ndarray:
     Returns
     -------
     (n,) ndarray
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design()
+    >>> d.controller.k, d.controller.lam, sliding_gain_vector(d).tolist()  # k Lambda + (0, lam_1)
+    (10.0, (10.0,), [100.0, 20.0])
     """
     ctl = design.controller
     c_G = ctl.k * ctl.Lambda
@@ -127,6 +143,14 @@ def jacobian_box_vertices_H(design, asm) -> np.ndarray:
     Returns
     -------
     (2^n, n) ndarray
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions
+    >>> d = pendulum_design()
+    >>> jacobian_box_vertices_H(d, compute_assumptions(d)).shape  # 2^n vertices
+    (4, 2)
     """
     row = design.gains.A_s[-1, :]
     return box_vertices(asm.J_lo + row, asm.J_hi + row)
@@ -147,6 +171,16 @@ def theorem2_tracking(design, asm, prediction) -> TrackingBound | None:
     -------
     TrackingBound or None
         None without a prediction bound.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> from ncskit.verification import compute_assumptions, lemma2_prediction, theorem1a_observer
+    >>> d = pendulum_design()
+    >>> asm = compute_assumptions(d)
+    >>> tracking = theorem2_tracking(d, asm, lemma2_prediction(d, asm, theorem1a_observer(d, asm)[1])[1])
+    >>> bool(tracking.r_track < 0.5), theorem2_tracking(d, asm, None) is None
+    (True, True)
     """
     if prediction is None:
         return None
