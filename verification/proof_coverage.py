@@ -30,7 +30,7 @@ KNOWN_FIELDS = {
 }
 """The settings fields whose meaning the proofs account for, by design attribute. A field added later (e.g. a new
 controller variant) is covered only while it keeps its default value: a new setting's default must keep the analysed
-behaviour (docs/design.md, "Adding a setting")."""
+behaviour (docs/design.md §7)."""
 
 
 def covered_by_proof(design) -> Check:

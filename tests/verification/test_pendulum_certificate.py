@@ -1,4 +1,4 @@
-"""The shipped pendulum design passes every check with finite radii inside Omega; the JSON contract."""
+"""The shipped pendulum design passes every check with finite radii inside Omega; the certificate's JSON format."""
 import json
 import math
 
