@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ncskit.design import pendulum_design
+from ncskit.design import pendulum_design, rk4  # rk4: plain arithmetic, so it steps numpy arrays too
 from ncskit.simulation.networked import simulate
 
 
@@ -80,16 +80,6 @@ def numpy_loop(design, t_final: float):
             hx += v * (W[nl:] @ p_)
         out[-1] += hx
         return out
-
-    def rk4(f, x, dt, nsteps):
-        hh = dt / nsteps
-        for _ in range(nsteps):
-            k1 = f(x)
-            k2 = f(x + hh / 2 * k1)
-            k3 = f(x + hh / 2 * k2)
-            k4 = f(x + hh * k3)
-            x = x + hh / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return x
 
     def plant_rhs(x, u, d):
         c, s = np.cos(x[0]), np.sin(x[0])

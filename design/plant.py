@@ -189,6 +189,11 @@ class Plant:
         xdot.append(self.f(x) + self.g(x) * u + d)
         return ca.vertcat(*xdot)
 
+    def _function(self, name: str, expression) -> ca.Function:
+        """``x -> expression(x)`` as a CasADi Function called ``name``."""
+        x = self.symbols()
+        return ca.Function(name, [x], [expression(x)])
+
     def f_function(self) -> ca.Function:
         """f as a CasADi Function.
 
@@ -197,8 +202,7 @@ class Plant:
         casadi.Function
             ``x -> f(x)``.
         """
-        x = self.symbols()
-        return ca.Function("f", [x], [self.f(x)])
+        return self._function("f", self.f)
 
     def g_function(self) -> ca.Function:
         """g as a CasADi Function.
@@ -208,8 +212,7 @@ class Plant:
         casadi.Function
             ``x -> g(x)``.
         """
-        x = self.symbols()
-        return ca.Function("g", [x], [self.g(x)])
+        return self._function("g", self.g)
 
     def g_d_function(self) -> ca.Function:
         """The known bound g_d as a CasADi Function.
@@ -219,5 +222,4 @@ class Plant:
         casadi.Function
             ``x -> g_d(x)``.
         """
-        x = self.symbols()
-        return ca.Function("g_d", [x], [self.g_d(x)])
+        return self._function("g_d", self.g_d)

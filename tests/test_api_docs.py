@@ -1,16 +1,16 @@
 """docs/api.md lists exactly the public API (the ``__all__`` of each layer) and is what scripts/api_docs.py writes."""
-import importlib.util
+import importlib
 import re
+import runpy
 from pathlib import Path
+from types import SimpleNamespace
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("api_docs", ROOT / "scripts" / "api_docs.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """scripts/api_docs.py as a namespace (it is a script, not a module of the package)."""
+    return SimpleNamespace(**runpy.run_path(str(ROOT / "scripts" / "api_docs.py")))
 
 
 def test_api_md_lists_exactly_the_public_names():

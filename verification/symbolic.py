@@ -33,7 +33,8 @@ def reference_at_phase(design, phase) -> list:
     True
     """
     ref = design.reference
-    return [ref.amplitude * ref.omega**k * ca.sin(phase + k * math.pi / 2) + (ref.offset if k == 0 else 0)
+    amplitudes = ref.derivative_amplitudes(design.n)  # A omega^k, the one formula of ReferenceSettings
+    return [float(amplitudes[k]) * ca.sin(phase + k * math.pi / 2) + (ref.offset if k == 0 else 0)
             for k in range(design.n + 1)]
 
 
