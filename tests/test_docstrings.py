@@ -9,7 +9,7 @@ class defined in their modules (names without a leading underscore). Each needs 
 - a Returns (or Yields) section when it returns (or yields) a value;
 - an Examples section.
 
-Public methods of public classes need the same except the Examples section. A constant in ``__all__`` needs
+The command line's modules (``ncskit.cli``, ``ncskit.commands.*``) are held to the same standard. Public methods of public classes need the same except the Examples section. A constant in ``__all__`` needs
 an attribute docstring (the string literal right after its assignment), which ``docs/api.md`` shows.
 
 The sections are parsed here (a header line underlined with dashes), so the test needs no extra package.
@@ -28,6 +28,8 @@ from pathlib import Path
 import pytest
 
 PACKAGES = ("ncskit.design", "ncskit.verification", "ncskit.simulation", "ncskit.export")
+COMMAND_LINE = ("ncskit.cli", "ncskit.commands.certify", "ncskit.commands.demo", "ncskit.commands.export_c",
+                "ncskit.commands.simulate")
 _HEADER = re.compile(r"^(\w[\w ]*)\n-{3,}$", re.M)
 _ENTRY = re.compile(r"^(\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*(?::.*)?$")
 
@@ -139,9 +141,15 @@ def problems(obj, examples: bool = True) -> list:
 
 
 def modules(package: str) -> list:
+    """The package and each of its modules."""
     pkg = importlib.import_module(package)
     names = [package] + [f"{package}.{m.name}" for m in pkgutil.iter_modules(pkg.__path__)]
     return [importlib.import_module(n) for n in names]
+
+
+def all_modules() -> list:
+    """Every module whose public functions and classes the test checks: the layers' and the command line's."""
+    return [m for p in PACKAGES for m in modules(p)] + [importlib.import_module(n) for n in COMMAND_LINE]
 
 
 def _is_public(name: str) -> bool:
@@ -152,23 +160,22 @@ def _is_public(name: str) -> bool:
 def public_objects() -> dict:
     """Qualified name -> (object, examples needed) of every public function, class and method."""
     out = {}
-    for package in PACKAGES:
-        for mod in modules(package):
-            names = set(getattr(mod, "__all__", ()))
-            names |= {n for n, o in vars(mod).items() if _is_public(n) and (inspect.isfunction(o) or
-                      inspect.isclass(o)) and getattr(o, "__module__", None) == mod.__name__}
-            for name in sorted(names):
-                obj = getattr(mod, name)
-                if not (inspect.isfunction(obj) or inspect.isclass(obj)):
-                    continue
-                qual = f"{obj.__module__}.{obj.__qualname__}"
-                out[qual] = (obj, True)
-                if inspect.isclass(obj) and obj.__module__.startswith("ncskit."):
-                    for attr, member in vars(obj).items():
-                        if _is_public(attr) and inspect.isfunction(member):
-                            out[f"{qual}.{attr}"] = (member, False)
-                        elif isinstance(member, (staticmethod, classmethod)) and _is_public(attr):
-                            out[f"{qual}.{attr}"] = (member.__func__, False)
+    for mod in all_modules():
+        names = set(getattr(mod, "__all__", ()))
+        names |= {n for n, o in vars(mod).items() if _is_public(n) and (inspect.isfunction(o) or
+                  inspect.isclass(o)) and getattr(o, "__module__", None) == mod.__name__}
+        for name in sorted(names):
+            obj = getattr(mod, name)
+            if not (inspect.isfunction(obj) or inspect.isclass(obj)):
+                continue
+            qual = f"{obj.__module__}.{obj.__qualname__}"
+            out[qual] = (obj, True)
+            if inspect.isclass(obj) and obj.__module__.startswith("ncskit."):
+                for attr, member in vars(obj).items():
+                    if _is_public(attr) and inspect.isfunction(member):
+                        out[f"{qual}.{attr}"] = (member, False)
+                    elif isinstance(member, (staticmethod, classmethod)) and _is_public(attr):
+                        out[f"{qual}.{attr}"] = (member.__func__, False)
     return out
 
 
