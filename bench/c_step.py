@@ -4,13 +4,13 @@
 
 For the pendulum design with the classic Smith predictor and with the rollout (m = 50):
 
-1. export the controller (double) with ``ncskit.design.codegen.export_c``;
+1. export the controller (double) with ``ncskit.export.export_c``;
 2. build a driver. For the rollout (the shipped design) it first runs the closed loop (controller, both delay
    lines, generated plant) for ``calls`` steps and records the controller's inputs, then resets the controller
    and times ``calls`` ``ncs_step`` calls replaying those inputs, so the timed calls see exactly the closed-loop
    states. Classic Smith is timed on the same recorded inputs: in its own loop it can leave Omega on the shipped
    design, and there exp underflows into subnormal numbers, whose slow path would dominate the timing;
-3. count the step's floating-point operations from the CasADi graph (``codegen.operation_counts`` over the
+3. count the step's floating-point operations from the CasADi graph (``ncskit.export.operation_counts`` over the
    instruction list of the code-generated SX Function);
 4. measure this CPU's scalar floating-point throughput (independent mul/add chains, the same C flags) and the
    cost of one libm ``exp``, and report time per step against
@@ -208,7 +208,7 @@ def bench_case(label, design, calls, repeats, cflags, controller_cflags, work: P
     Returns
     -------
     dict
-        ``time_per_step_s`` and the step's operation counts (``codegen.operation_counts``).
+        ``time_per_step_s`` and the step's operation counts (``ncskit.export.operation_counts``).
     """
     from ncskit.export import export_c
 
