@@ -9,8 +9,9 @@ class defined in their modules (names without a leading underscore). Each needs 
 - a Returns (or Yields) section when it returns (or yields) a value;
 - an Examples section.
 
-The command line's modules (``ncskit.cli``, ``ncskit.commands.*``) are held to the same standard. Public methods of public classes need the same except the Examples section. A constant in ``__all__`` needs
-an attribute docstring (the string literal right after its assignment), which ``docs/api.md`` shows.
+The command line's modules (``ncskit.cli``, ``ncskit.commands.*``) are held to the same standard. Public methods
+of public classes need the same except the Examples section. (A constant in ``__all__`` needs an attribute
+docstring, the string literal right after its assignment: ``tests/test_api_docs.py`` checks it.)
 
 The sections are parsed here (a header line underlined with dashes), so the test needs no extra package.
 """
@@ -23,7 +24,6 @@ import pkgutil
 import re
 import textwrap
 from functools import cache
-from pathlib import Path
 
 import pytest
 
@@ -179,45 +179,6 @@ def public_objects() -> dict:
     return out
 
 
-def attribute_docstrings(module) -> dict:
-    """Name -> the string literal right after its module-level assignment."""
-    try:
-        tree = ast.parse(Path(inspect.getsourcefile(module)).read_text())
-    except (OSError, TypeError):
-        return {}
-    out = {}
-    body = tree.body
-    for a, b in zip(body, body[1:]):
-        if isinstance(a, (ast.Assign, ast.AnnAssign)) and isinstance(b, ast.Expr) and \
-                isinstance(b.value, ast.Constant) and isinstance(b.value.value, str):
-            targets = a.targets if isinstance(a, ast.Assign) else [a.target]
-            for t in targets:
-                if isinstance(t, ast.Name):
-                    out[t.id] = inspect.cleandoc(b.value.value)
-    return out
-
-
-def constants() -> list:
-    """(package, name) of every name in a package's ``__all__`` that is not a function, class or module."""
-    out = []
-    for package in PACKAGES:
-        pkg = importlib.import_module(package)
-        for name in pkg.__all__:
-            obj = getattr(pkg, name)
-            if not (inspect.isfunction(obj) or inspect.isclass(obj) or inspect.ismodule(obj)):
-                out.append((package, name))
-    return out
-
-
-def constant_docstring(package: str, name: str) -> str | None:
-    """The attribute docstring of constant ``name`` of ``package``, from the module that defines it."""
-    for mod in modules(package):
-        doc = attribute_docstrings(mod).get(name)
-        if doc:
-            return doc
-    return None
-
-
 @pytest.mark.parametrize("package", PACKAGES)
 def test_all_lists_only_existing_public_api(package):
     pkg = importlib.import_module(package)
@@ -232,11 +193,6 @@ def test_all_lists_only_existing_public_api(package):
 def test_numpydoc_docstring(qualname):
     obj, examples = public_objects()[qualname]
     assert not problems(obj, examples), f"{qualname}: " + "; ".join(problems(obj, examples))
-
-
-@pytest.mark.parametrize("package,name", constants())
-def test_constant_has_attribute_docstring(package, name):
-    assert constant_docstring(package, name), f"{package}.{name}: no string literal after its assignment"
 
 
 def test_the_checker_finds_gaps():
