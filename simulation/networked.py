@@ -19,6 +19,8 @@ from ncskit.design.layout import diag_layout
 __all__ = ["Trajectory", "simulate", "simulate_scenario", "tracking_metrics", "BACKENDS"]
 
 BACKENDS = ("vm", "compiled")
+"""The simulation backends: "vm", CasADi's virtual machine, and "compiled", the same loop compiled to C
+(``simulation.compiled``)."""
 
 
 @dataclass(frozen=True)

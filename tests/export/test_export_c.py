@@ -97,7 +97,7 @@ def design():
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory, design):
-    """The double export of the pendulum design, with a contract-shaped certificate (one radius inf)."""
+    """The double export of the pendulum design, with a certificate in the certificate JSON format (one radius inf)."""
     out = tmp_path_factory.mktemp("export_double")
     return export_c(design, out, certificate=made_up_certificate(design.hash), compute_certificate=False)
 
