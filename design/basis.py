@@ -4,6 +4,8 @@
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -12,9 +14,54 @@ import numpy as np
 
 from .polynomials import require_finite
 
-__all__ = ["RBFBasis"]
+__all__ = ["RBFBasis", "EXP_RANGES", "working_precision"]
 
 _EXP_HALF = float(np.exp(-0.5))
+
+EXP_RANGES = {"double": (40.0, 600.0), "float": (15.0, 80.0)}
+"""Working precision of the evaluating code -> (z clamp c, exponent limit) of the ratio form and the recurrence.
+
+Past the clamp (c widths beyond the last centre of an axis) every Gaussian factor is at most exp(-c^2/2), which is 0
+in that type, subnormals included (double: e^-800 < 4.9e-324 = e^-744.4; float: e^-112.5 < 1.4e-45 = e^-103.3).
+The ratio form and the recurrence are used only while their products stay below e^limit (double overflows past
+e^709.8, float past e^88.7), so that no 0 * inf arises in that type."""
+
+_PRECISION = contextvars.ContextVar("ncskit_basis_precision", default="double")
+
+
+@contextlib.contextmanager
+def working_precision(real: str):
+    """Build basis expressions for code that evaluates in ``real`` (the clamps of ``EXP_RANGES``).
+
+    Parameters
+    ----------
+    real : {"double", "float"}
+        The scalar type the generated code computes in (CasADi's ``casadi_real``).
+
+    Yields
+    ------
+    None
+        Inside the block, ``phi`` and ``weighted_sum`` use the clamp and limit of ``real``.
+
+    Raises
+    ------
+    ValueError
+        For another type.
+
+    Examples
+    --------
+    >>> basis = RBFBasis.grid([-1.0], [1.0], [5], [0.5])
+    >>> with working_precision("float"):
+    ...     basis._ratio_axes is not None
+    True
+    """
+    if real not in EXP_RANGES:
+        raise ValueError(f"real = {real!r}: must be one of {tuple(EXP_RANGES)}")
+    token = _PRECISION.set(real)
+    try:
+        yield
+    finally:
+        _PRECISION.reset(token)
 
 
 @dataclass(frozen=True)
@@ -144,8 +191,16 @@ class RBFBasis:
         axes = _grid_axes(self.centers, self.grid_shape)
         return [_axis_factors(x[j], axis, self.widths[j]) for j, axis in enumerate(axes)]
 
-    @cached_property
+    @property
     def _ratio_axes(self):
+        """``_ratio_axes_for`` the working precision (``working_precision``; double by default)."""
+        return self._ratio_axes_by_precision[_PRECISION.get()]
+
+    @cached_property
+    def _ratio_axes_by_precision(self) -> dict:
+        return {real: self._ratio_axes_for(*limits) for real, limits in EXP_RANGES.items()}
+
+    def _ratio_axes_for(self, clamp: float, limit: float):
         """Per axis (c_0, eta, delta, S) when every axis admits the ratio form, else None.
 
         The ratio form: with z_j = (x_j - c_0j)/eta_j (widths from the first centre), delta_j the
@@ -155,9 +210,10 @@ class RBFBasis:
             r_j = exp(delta_j z_j - delta_j^2/2),         Q_j[i] = exp(-i (i - 1) delta_j^2 / 2),
 
         which is exact algebra (the exponents add up to -|z - c_i|^2/2). The argument of r_j is
-        clamped from above at z_j = S_j + 40, which keeps every power r_j^i <= exp(S_j (S_j + 40));
-        the form is used when those products stay below exp(600). Where the clamp acts, B is below
-        exp(-(S_j + 40)^2/2) and the product, like every true Phi_i, is 0 to double precision.
+        clamped from above at z_j = S_j + c, which keeps every power r_j^i <= exp(S_j (S_j + c));
+        the form is used when those products stay below exp(limit) (``EXP_RANGES``: c = 40 and
+        limit 600 in double). Where the clamp acts, B is below exp(-(S_j + c)^2/2) and the product,
+        like every true Phi_i, is 0 in the working precision.
         B is computed from the unclamped z, so a NaN input gives NaN.
         """
         if self.grid_shape is None:
@@ -168,11 +224,11 @@ class RBFBasis:
             if u is None:
                 return None
             out.append((float(axis[0]), float(eta), u[0], u[1]))
-        if sum(S * (S + _Z_CLAMP) for *_, S in out) >= 600.0:
+        if sum(S * (S + clamp) for *_, S in out) >= limit:
             return None
         return tuple(out)
 
-    @cached_property
+    @property
     def _ratio_constants(self) -> list:
         """Q_j[i] = exp(-i (i - 1) delta_j^2 / 2) per axis (the ratio form of ``_ratio_axes``)."""
         return [[float(np.exp(-0.5 * i * (i - 1) * delta * delta)) for i in range(p)]
@@ -186,7 +242,7 @@ class RBFBasis:
             # r_j = exp(a x_j - b) with the clamp on x_j: the shortest path into exp (the loop step
             # is latency-bound along its RK4 stages); fmin drops a NaN here, B below keeps it
             a = delta / eta
-            x_hi = c0 + eta * (span + _Z_CLAMP)
+            x_hi = c0 + eta * (span + EXP_RANGES[_PRECISION.get()][0])
             r = ca.exp(a * ca.fmin(x[j], x_hi) - (a * c0 + 0.5 * delta * delta))
             powers.append(_powers(r, p))
         return ca.exp(-0.5 * _tree_sum([z * z for z in zs])), powers
@@ -342,9 +398,6 @@ class RBFBasis:
         return float(min(np.sqrt(total), np.sqrt(self.size) * self.lipschitz_per_node))
 
 
-_Z_CLAMP = 40.0  # exp(-40^2/2) underflows to 0 in double: beyond this every factor is 0 anyway
-
-
 def _uniform_axis(axis: np.ndarray, eta: float):
     """(delta, span) in widths when the recurrence applies (uniform, >= 3 points, delta <= 5, span <= 20)."""
     c = np.asarray(axis, dtype=float)
@@ -355,10 +408,10 @@ def _uniform_axis(axis: np.ndarray, eta: float):
     return float(steps[0]), float((c[-1] - c[0]) / eta)
 
 
-def _clamped_z(xj, c0: float, eta: float, span: float):
-    """z = (x_j - c_0)/eta clamped from above to span + 40 (an if_else, not fmin, so NaN passes)."""
+def _clamped_z(xj, c0: float, eta: float, span: float, clamp: float):
+    """z = (x_j - c_0)/eta clamped from above to span + clamp (an if_else, not fmin, so NaN passes)."""
     z = (xj - c0) / eta
-    return ca.if_else(z > span + _Z_CLAMP, span + _Z_CLAMP, z)
+    return ca.if_else(z > span + clamp, span + clamp, z)
 
 
 def _powers(r, count: int) -> list:
@@ -388,21 +441,24 @@ def _axis_factors(xj, axis: np.ndarray, eta: float) -> list:
 
     On a uniform axis (step delta = (c_{i+1} - c_i)/eta) the ratio of neighbours is
     r_i = exp(z_i delta - delta^2/2) and r_{i+1} = r_i q with q = exp(-delta^2), so two exp calls
-    give the whole axis: phi_{i+1} = phi_i r_i. z_0 is clamped from above to S + 40 (S the axis span
-    in widths) before the recurrence: beyond it every true factor underflows to 0 and the clamp
-    keeps r_0 finite, so no 0 * inf arises. Below the axis no clamp is needed: there phi_0 and r_0
-    both fall to 0 (z = -inf gives 0 * 0), and the true factors decrease along the axis. The clamp
-    is an if_else, not fmin, so that a NaN passes through. The recurrence is used for delta <= 5
-    and S <= 20. Its relative error is below 1e-13 plus the conditioning of exp (1e-14 times
-    |log phi|); where phi_0 underflows, later factors below 1e-60 may come out as 0.
+    give the whole axis: phi_{i+1} = phi_i r_i. z_0 is clamped from above to S + c (S the axis
+    span in widths, c of ``EXP_RANGES``: 40 in double) before the recurrence: beyond it every true
+    factor underflows to 0 and the clamp keeps r_0 finite, so no 0 * inf arises. Below the axis no
+    clamp is needed: there phi_0 and r_0 both fall to 0 (z = -inf gives 0 * 0), and the true
+    factors decrease along the axis. The clamp is an if_else, not fmin, so that a NaN passes
+    through. The recurrence is used for delta <= 5 and S <= 20 while r_0 <= exp(delta (S + c))
+    stays below exp(limit) (always in double). Its relative error is below 1e-13 plus the
+    conditioning of exp (1e-14 times |log phi|); where phi_0 underflows, later factors below 1e-60
+    may come out as 0.
     Otherwise each factor is its own exp.
     """
     c = np.asarray(axis, dtype=float)
     u = _uniform_axis(c, eta)
-    if u is None:
+    clamp, limit = EXP_RANGES[_PRECISION.get()]
+    if u is None or u[0] * (u[1] + clamp) >= limit:
         return [ca.exp(-0.5 * ((xj - ci) / eta) ** 2) for ci in c]
     delta, span = u
-    z0 = _clamped_z(xj, float(c[0]), eta, span)
+    z0 = _clamped_z(xj, float(c[0]), eta, span, clamp)
     return _ratio_chain(z0, delta, c.size, ca.exp(-0.5 * z0 * z0))
 
 

@@ -35,6 +35,7 @@ from collections import OrderedDict
 import casadi as ca
 import numpy as np
 
+from .basis import working_precision
 from .layout import Layout, aux_layout, controller_state_layout, diag_layout, loop_state_layout
 from .model import regressor, rk4
 from .predictors import PredictorStep, predictor_kind
@@ -212,12 +213,15 @@ def _build_controller_step(design) -> ca.Function:
     )
 
 
-def controller_step(design) -> ca.Function:
+def controller_step(design, real: str = "double") -> ca.Function:
     """One controller step as a CasADi Function (the module docstring's equations).
 
     Parameters
     ----------
     design : Design
+    real : {"double", "float"}
+        The scalar type of the code that will evaluate it: float generated code needs the RBF
+        clamps of ``EXP_RANGES["float"]`` (``working_precision``). CasADi itself evaluates in double.
 
     Returns
     -------
@@ -234,7 +238,11 @@ def controller_step(design) -> ca.Function:
     >>> nxt.shape[0] == controller_layout(d).size
     True
     """
-    return _cached("controller", design, lambda: _build_controller_step(design))
+    def build():
+        with working_precision(real):
+            return _build_controller_step(design)
+
+    return _cached("controller", design, build, real)
 
 
 def _build_plant_step(design) -> ca.Function:
