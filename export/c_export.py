@@ -12,7 +12,8 @@ file                   content
                        example
 ``ncs_controller.h``   fixed-size ``ncs_state`` (double-buffered state vector, ``NCS_STATE_X(&s)``); ``ncs_init``,
                        ``ncs_step``, ``ncs_step_dropped``, ``ncs_step_ex``; status codes; the design's settings,
-                       the offsets of every state and diagnostics field and the certificate digest as constants
+                       the certified measurement range, the offsets of every state and diagnostics field and the
+                       certificate digest as constants
 ``ncs_controller.c``   the wrapper: input checks, the stack work arrays, commit-or-keep state semantics, the
                        initial state as data
 ``main.c``             the benchmark loop (controller, both delay lines, plant) printing CSV, one line per step
@@ -22,13 +23,17 @@ file                   content
 ``README.md``          what the files are, the API, the status codes, the precision of a float export
 =====================  ==========================================================================================
 
-The first four come from ``ncskit.design.codegen.generate_c``; the others are rendered from the
-templates in ``ncskit/export/templates`` (``HOST_TEMPLATES``).
+The first four come from ``ncskit.design.codegen.generate_c`` (``ncskit.export.generated``); the others
+are rendered from the templates in ``ncskit/export/templates`` (``HOST_TEMPLATES``). A cross target
+(``--target cortex-m4f``, ``ncskit.export.targets``) adds its start-up code, linker script, CMake
+toolchain file and Makefile rules. With ``prefix`` (default ``ncs``) every C name and the wrapper's file
+names start with it (``ncskit.export.prefix``), so that several exports link into one program.
 
 Semantics of the wrapper (``ncs_controller.c``):
 
 - ``ncs_step`` with a NaN or inf measurement (or reference) returns an error code, leaves the state untouched
-  and sets ``*u`` to the last control (hold). A step whose result (u or any state entry) would be NaN or inf is
+  and sets ``*u`` to the last control (hold); so does a measurement outside the certified range (the x1 range
+  of Omega, ``NCS_ERR_RANGE``). A step whose result (u or any state entry) would be NaN or inf is
   rejected the same way (``NCS_ERR_NONFINITE``).
 - ``ncs_step_dropped`` runs the step with ``valid = 0``: the innovation and the adaptation are gated off and the
   predictor runs open loop; it returns ``NCS_DROPPED`` (> 0, a control was computed).
@@ -40,7 +45,9 @@ Semantics of the wrapper (``ncs_controller.c``):
 - ``ncs_init`` loads ``initial_controller_state(design)``; ``ncs_init_estimate(xhat0)`` also places the estimate
   wherever ``initial_controller_state(design, xhat0)`` does (``initial_state_data``).
 
-Precision: see ``ncskit.export.precision`` (``FLOAT_ACCURACY``). The speed-up from CasADi's
+Precision: see ``ncskit.export.precision`` (``FLOAT_ACCURACY``). A float export computes in float
+throughout: float libm calls (``expf``, ...) and the RBF clamps of ``EXP_RANGES["float"]``
+(``controller_step(design, real="float")``). The speed-up from CasADi's
 common-subexpression elimination (``cse=True``, the default) does not change any value: the
 eliminated nodes are identical expressions, so the generated code evaluates the same operations in
 the same order as ``controller_step``.
@@ -54,25 +61,29 @@ from pathlib import Path
 import casadi as ca
 
 from ncskit.design import aux_layout, controller_layout, controller_step, plant_step
-from ncskit.design.codegen import C_REAL_TYPES, generate_c
+from ncskit.design.codegen import C_REAL_TYPES
 
-from .c_syntax import c_number
+from .c_syntax import c_define, c_number
 from .digest import CertificateDigest, certificate_digest
+from .generated import generated_sources
 from .header import certificate_defines, cost_defines, layout_defines, settings_defines
 from .initial_state import initial_state_data
 from .operations import fresh_state_ranges, operation_counts
 from .output_dir import OutputDir
 from .precision import precision_text
+from .prefix import DEFAULT_PREFIX, apply_prefix, validate_prefix
 from .render import render_template
+from .static_checks import static_checks_text
+from .targets import target as get_target
 
 __all__ = ["EXPORT_FILES", "GENERATED_FILES", "HOST_TEMPLATES", "REAL_TYPES", "ExportResult", "export_c",
-           "generated_controller_function"]
+           "export_file_names", "generated_controller_function", "measurement_range"]
 
 REAL_TYPES = C_REAL_TYPES
 """``casadi_real`` of an exported controller."""
 
 GENERATED_FILES = ("controller.c", "controller.h", "plant.c", "plant.h")
-"""Files CasADi generates (``ncskit.design.codegen.generate_c``)."""
+"""Files CasADi generates (``ncskit.export.generated``)."""
 
 HOST_TEMPLATES = {
     "ncs_controller.h": "ncs_controller.h.in",
@@ -82,21 +93,69 @@ HOST_TEMPLATES = {
     "CMakeLists.txt": "CMakeLists.txt.in",
     "README.md": "README.md.in",
 }
-"""Output file -> template of the host export (a C99 library plus an example for the build machine)."""
+"""Output file -> template of the host export (a C99 library plus an example for the build machine), written with
+the default prefix (``ncskit.export.prefix``)."""
 
 EXPORT_FILES = GENERATED_FILES + tuple(HOST_TEMPLATES)
-"""Every file ``export_c`` writes, in the order it reports them."""
-
-_GENERATED_PREAMBLE = """\
-/* ncskit export-c: CasADi's generated entry points keep parameters they do not use (iw, w, mem); silence only
- * that warning, so that -Wall -Wextra -Werror builds. The code below is CasADi's output, unchanged. */
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#endif
-"""
+"""Every file ``export_c`` writes for the host with the default prefix, in the order it reports them."""
 
 
-def generated_controller_function(design, cse: bool = True) -> ca.Function:
+def export_file_names(prefix: str = DEFAULT_PREFIX, target: str = "host") -> tuple[str, ...]:
+    """The files ``export_c`` writes with ``prefix`` for ``target``.
+
+    Parameters
+    ----------
+    prefix : str
+        The export's symbol prefix (``ncskit.export.prefix``).
+    target : str
+        A name of ``ncskit.export.targets.TARGETS``.
+
+    Returns
+    -------
+    tuple of str
+        ``EXPORT_FILES`` with the prefix applied, then the target's own files.
+
+    Examples
+    --------
+    >>> export_file_names("pend")[4:6]
+    ('pend_controller.h', 'pend_controller.c')
+    """
+    return tuple(apply_prefix(name, prefix) for name in EXPORT_FILES) + tuple(get_target(target).templates)
+
+
+def measurement_range(design) -> tuple[float, float]:
+    """The certified measurement range: the x1 range of the region Omega.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    (float, float)
+        ``(omega_lo[0], omega_hi[0])``; the C wrapper rejects a y_m outside it (``NCS_ERR_RANGE``).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> measurement_range(pendulum_design())
+    (-0.6, 0.6)
+    """
+    ps = design.plant_settings
+    return float(ps.omega_lo[0]), float(ps.omega_hi[0])
+
+
+def _renamed(fun: ca.Function, prefix: str, cse: bool) -> ca.Function:
+    """``fun`` under the export's prefix (``ncs_controller_step`` -> ``<prefix>_controller_step``), optionally CSE'd."""
+    name = apply_prefix(fun.name(), prefix)
+    if not cse and name == fun.name():
+        return fun
+    ins = fun.sx_in()
+    return ca.Function(name, ins, fun.call(ins), fun.name_in(), fun.name_out(), {"cse": True} if cse else {})
+
+
+def generated_controller_function(design, cse: bool = True, real: str = "double",
+                                  prefix: str = DEFAULT_PREFIX) -> ca.Function:
     """The SX Function that ``export_c`` code-generates.
 
     Parameters
@@ -104,30 +163,25 @@ def generated_controller_function(design, cse: bool = True) -> ca.Function:
     design : Design
     cse : bool
         Apply CasADi's common-subexpression elimination (merges identical nodes; no value changes).
+    real : {"double", "float"}
+        The precision of the generated code (``controller_step(design, real)``: float has its own RBF clamps).
+    prefix : str
+        The export's symbol prefix: the Function is called ``<prefix>_controller_step``.
 
     Returns
     -------
     casadi.Function
-        ``ncs_controller_step(y_m, ref, valid, state) -> (u, state_next, aux)``, the graph of
-        ``controller_step(design)``.
+        ``<prefix>_controller_step(y_m, ref, valid, state) -> (u, state_next, aux)``, the graph of
+        ``controller_step(design, real)``.
 
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> generated_controller_function(pendulum_design()).name_out()
-    ['u', 'state_next', 'aux']
+    >>> fun = generated_controller_function(pendulum_design(), prefix="pend")
+    >>> fun.name(), fun.name_out()
+    ('pend_controller_step', ['u', 'state_next', 'aux'])
     """
-    f = controller_step(design)
-    if not cse:
-        return f
-    ins = f.sx_in()
-    return ca.Function(f.name(), ins, f.call(ins), f.name_in(), f.name_out(), {"cse": True})
-
-
-def _generated(fun: ca.Function, stem: str, real: str) -> dict[str, str]:
-    texts = generate_c(fun, stem, real=real, with_header=True)
-    texts[f"{stem}.c"] = _GENERATED_PREAMBLE + texts[f"{stem}.c"]
-    return texts
+    return _renamed(controller_step(design, real=real), prefix, cse)
 
 
 @dataclass(frozen=True)
@@ -139,13 +193,21 @@ class ExportResult:
     directory : Path
         The output directory.
     files : dict
-        File name -> path of every file written (``EXPORT_FILES`` order).
+        File name -> path of every file written (``export_file_names`` order).
     digest : CertificateDigest
         The certificate digest in the header.
     real : str
         "double" or "float".
     operations : dict
         ``operation_counts`` of the generated controller function.
+    prefix : str
+        The symbol prefix.
+    target : str
+        The target name.
+    target_figures : tuple
+        Measured cost on a cross target, one ``CortexMFigures`` per precision (``measure=True``), else empty.
+    target_note : str
+        Why there are no figures (not asked for, or the toolchain is missing).
 
     Examples
     --------
@@ -162,6 +224,32 @@ class ExportResult:
     digest: CertificateDigest
     real: str
     operations: dict
+    prefix: str = DEFAULT_PREFIX
+    target: str = "host"
+    target_figures: tuple = ()
+    target_note: str = ""
+
+    def file(self, name: str) -> Path:
+        """The path of file ``name`` written with the default prefix (``"ncs_controller.h"`` -> the prefixed one).
+
+        Parameters
+        ----------
+        name : str
+            A name of ``EXPORT_FILES`` or of the target's files.
+
+        Returns
+        -------
+        Path
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> from ncskit.design import pendulum_design
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+        >>> export_c(design, tempfile.mkdtemp(), compute_certificate=False, prefix="p").file("ncs_controller.h").name
+        'p_controller.h'
+        """
+        return self.files[apply_prefix(name, self.prefix)]
 
 
 def _estimate_copy_rows(copies) -> str:
@@ -170,7 +258,9 @@ def _estimate_copy_rows(copies) -> str:
 
 
 def export_c(design, out, *, certificate=None, real: str = "double", force: bool = False,
-             compute_certificate: bool = True, cse: bool = True) -> ExportResult:
+             compute_certificate: bool = True, cse: bool = True, prefix: str = DEFAULT_PREFIX,
+             target: str = "host", measure: bool = False, steps: int | None = None,
+             target_text: str | None = None) -> ExportResult:
     """Write the C export of ``design``'s controller step into directory ``out``.
 
     Parameters
@@ -190,6 +280,19 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
         Run ``ncskit.verification.certify`` when no certificate is given.
     cse : bool
         Common-subexpression elimination on the step before generating (value-preserving).
+    prefix : str
+        Symbol prefix of every C name and of the wrapper's files (``ncskit.export.prefix``).
+    target : str
+        ``"host"`` or a cross target of ``ncskit.export.targets.TARGETS`` (adds its files and build rules).
+    measure : bool
+        For a cross target: build it and run it under QEMU, in this precision and the other one, and put
+        flash, RAM, stack and instructions per step into the README and ``ExportResult.target_figures``
+        (``ncskit.export.cortex_m``; skipped with a note when the toolchain is missing).
+    steps : int, optional
+        Steps of the measured QEMU run (default ``cortex_m.DEFAULT_STEPS``).
+    target_text : str, optional
+        The README's section on the target; by default how to build and run it (with the measured figures
+        when ``measure``).
 
     Returns
     -------
@@ -198,7 +301,8 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
     Raises
     ------
     ValueError
-        For an unknown ``real`` or a certificate that does not belong to ``design``.
+        For an unknown ``real``, ``target`` or an invalid ``prefix``, or a certificate that does not belong
+        to ``design``.
     FileExistsError
         When a file in ``out`` was not written by ncskit and ``force`` is not set (nothing is written).
 
@@ -213,16 +317,65 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
     """
     if real not in REAL_TYPES:
         raise ValueError(f"real = {real!r}: must be one of {REAL_TYPES}")
+    validate_prefix(prefix)
+    tgt = get_target(target)
     digest = certificate_digest(design, certificate, compute=compute_certificate)
     outdir = OutputDir(out, overwrite=force)
-    fun = generated_controller_function(design, cse=cse)
+    fun = generated_controller_function(design, cse=cse, real=real, prefix=prefix)
+    texts = {}
+    texts.update(generated_sources(fun, "controller", real, prefix))
+    texts.update(generated_sources(_renamed(plant_step(design), prefix, False), "plant", "double", prefix))
+    texts.update(render_bundle(design, fun, real, digest, prefix, target, target_text))
+    names = export_file_names(prefix, target)
+    assert set(texts) == set(names), sorted(set(texts) ^ set(names))
+    # Claim every name before writing anything, so that a refusal leaves the directory's files as they were.
+    files = {name: outdir.claim(name) for name in names}
+    for name, path in files.items():
+        path.write_text(texts[name])
+    figures, note = (), ("" if tgt.name == "host" else "not measured")
+    if tgt.name != "host" and measure and target_text is None:
+        from .cortex_m import cortex_m_text, measure_precisions  # it exports again with export_c
+
+        figures, note = measure_precisions(design, outdir.path, real, digest, prefix, steps)
+        readme = render_bundle(design, fun, real, digest, prefix, target, cortex_m_text(figures or note))
+        files["README.md"].write_text(readme["README.md"])
+    return ExportResult(outdir.path, files, digest, real, operation_counts(fun), prefix, tgt.name, figures, note)
+
+
+def render_bundle(design, fun: ca.Function, real: str, digest: CertificateDigest, prefix: str = DEFAULT_PREFIX,
+                  target: str = "host", target_text: str | None = None) -> dict[str, str]:
+    """The template files of an export (everything but CasADi's), under their prefixed names.
+
+    Parameters
+    ----------
+    design : Design
+    fun : casadi.Function
+        The generated controller function (``generated_controller_function``).
+    real : {"double", "float"}
+    digest : CertificateDigest
+    prefix : str
+    target : str
+    target_text : str, optional
+        See ``export_c``.
+
+    Returns
+    -------
+    dict
+        Output file name -> text.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    >>> texts = render_bundle(d, generated_controller_function(d), "double", CertificateDigest(False))
+    >>> "int ncs_init(ncs_state *state);" in texts["ncs_controller.h"]
+    True
+    """
+    tgt = get_target(target)
     lay = controller_layout(design)
     assert fun.nnz_in(3) == lay.size and fun.nnz_out(1) == lay.size
     fresh = fresh_state_ranges(fun)
     initial = initial_state_data(design)
-    texts = {}
-    texts.update(_generated(fun, "controller", real))
-    texts.update(_generated(plant_step(design), "plant", "double"))
     rsize = 4 if real == "float" else 8
     n_aux = aux_layout(design.n).size
     work = (max(1, fun.sz_w()) + n_aux + 3) * rsize + (fun.sz_arg() + fun.sz_res()) * 8 \
@@ -231,6 +384,9 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
     version = metadata.version("ncskit")
     toml = design.to_toml().replace("*/", "* /")
     hash12 = design.hash[:12]
+    y_min, y_max = measurement_range(design)
+    rendered = {name: render_template(name, values) for name, values in
+                ((tgt.makefile_rules, tgt.rule_values), (tgt.cmake_rules, {})) if name}
     values = {
         "ncs_controller.h": {
             "NCSKIT_VERSION": version,
@@ -239,6 +395,8 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
             "REAL": real,
             "REAL_IS_FLOAT": "1" if real == "float" else "0",
             "SETTINGS": "\n".join(settings_defines(design)),
+            "MEASUREMENT_RANGE": "\n".join([c_define("NCS_Y_MIN", c_number(y_min), "omega_lo[0]"),
+                                              c_define("NCS_Y_MAX", c_number(y_max), "omega_hi[0]")]),
             "STATE_LAYOUT": "\n".join(layout_defines(lay, "NCS_STATE")),
             "AUX_LAYOUT": "\n".join(layout_defines(aux_layout(design.n), "NCS_AUX")),
             "STEP_COST": "\n".join(cost_defines(fun, work)),
@@ -254,8 +412,9 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
             "N_FRESH_RANGES": len(fresh),
         },
         "main.c": {"DESIGN_HASH": design.hash},
-        "Makefile": {"DESIGN_HASH12": hash12},
-        "CMakeLists.txt": {"DESIGN_HASH12": hash12},
+        "Makefile": {"DESIGN_HASH12": hash12, "TARGET_RULES": rendered.get(tgt.makefile_rules, ""),
+                     "TARGET_CLEAN": tgt.clean},
+        "CMakeLists.txt": {"DESIGN_HASH12": hash12, "TARGET_CMAKE": rendered.get(tgt.cmake_rules, "")},
         "README.md": {
             "DESIGN_HASH12": hash12,
             "NCSKIT_VERSION": version,
@@ -268,18 +427,27 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
             "REAL": real,
             "STATE_BYTES": state_bytes,
             "WORK_BYTES": work,
+            "Y_MIN": f"{y_min:g}",
+            "Y_MAX": f"{y_max:g}",
             "CERTIFICATE_TEXT": _certificate_text(digest),
             "PRECISION_TEXT": precision_text(real),
+            "TARGET_TEXT": target_text if target_text is not None else _target_text(tgt),
+            "STATIC_CHECKS_TEXT": static_checks_text(),
         },
     }
-    for name, template in HOST_TEMPLATES.items():
-        texts[name] = render_template(template, values[name])
-    assert set(texts) == set(EXPORT_FILES)
-    # Claim every name before writing anything, so that a refusal leaves the directory's files as they were.
-    files = {name: outdir.claim(name) for name in EXPORT_FILES}
-    for name, path in files.items():
-        path.write_text(texts[name])
-    return ExportResult(outdir.path, files, digest, real, operation_counts(fun))
+    texts = {name: render_template(template, values[name]) for name, template in HOST_TEMPLATES.items()}
+    texts.update({name: render_template(template, {"DESIGN_HASH12": hash12})
+                  for name, template in tgt.templates.items()})
+    return {apply_prefix(name, prefix): apply_prefix(text, prefix) for name, text in texts.items()}
+
+
+def _target_text(tgt) -> str:
+    """The README's section on a cross target, without measured figures."""
+    if tgt.name == "host":
+        return ""
+    from .cortex_m import cortex_m_text  # the one cross target so far
+
+    return cortex_m_text(None)
 
 
 def _certificate_text(digest: CertificateDigest) -> str:

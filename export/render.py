@@ -73,7 +73,7 @@ def template_placeholders(name: str) -> set[str]:
     Examples
     --------
     >>> sorted(template_placeholders("CMakeLists.txt.in"))
-    ['DESIGN_HASH12']
+    ['DESIGN_HASH12', 'TARGET_CMAKE']
     """
     return placeholders(template_text(name))
 
@@ -99,7 +99,7 @@ def render_template(name: str, values: dict) -> str:
 
     Examples
     --------
-    >>> render_template("CMakeLists.txt.in", {"DESIGN_HASH12": "0123456789ab"}).splitlines()[0]
+    >>> render_template("CMakeLists.txt.in", {"DESIGN_HASH12": "0123456789ab", "TARGET_CMAKE": ""}).splitlines()[0]
     '# CMake build of the ncskit export of design 0123456789ab. No Python needed.'
     """
     return fill_placeholders(template_text(name), values, f"template {name}")

@@ -6,7 +6,8 @@
  * Random and extreme inputs (NaN, +-inf, +-1e300, DBL_MAX, denormals, NULL pointers) through ncs_step_ex,
  * checking the wrapper's contract on every call:
  *   - an error status leaves x, aux, u_last, steps and dropped bit-for-bit unchanged and returns *u = u_last;
- *   - a NaN/inf measurement gives NCS_ERR_MEASUREMENT, a NaN/inf reference NCS_ERR_REFERENCE;
+ *   - a NaN/inf measurement gives NCS_ERR_MEASUREMENT, a finite one outside [NCS_Y_MIN, NCS_Y_MAX] NCS_ERR_RANGE,
+ *     a NaN/inf reference NCS_ERR_REFERENCE;
  *   - a committed step gives a finite |u| <= NCS_U_MAX and a finite state, and NCS_DROPPED exactly when the
  *     measurement was flagged dropped;
  * and re-entrancy: two states stepped interleaved equal the same two runs done one after the other.
@@ -106,7 +107,7 @@ static int reentrancy(void)
         ncs_step_ex(&b2, (ncs_real)(-0.03 * sin(0.03 * (double)k)), ref, k % 3 != 0, &ub, NULL);
     }
     if (!same_state(&a, &a2) || !same_state(&b, &b2)) FAIL("interleaved states differ from sequential runs");
-    if (b.dropped != 67) FAIL("dropped counter %lu, expected 67", b.dropped);
+    if (b.dropped != 67) FAIL("dropped counter %llu, expected 67", b.dropped);
     return 0;
 }
 
@@ -116,7 +117,7 @@ int main(int argc, char **argv)
     rng_t rng;
     ncs_state s, before;
     ncs_real ref[NCS_N + 1], u, y, xhat[NCS_N];
-    long it = -1, counts[8] = {0};
+    long it = -1, counts[9] = {0};
     int i, status;
 
     rng.s = argc > 2 ? strtoull(argv[2], NULL, 10) | 1ULL : 88172645463325252ULL;
@@ -136,7 +137,7 @@ int main(int argc, char **argv)
     if (ncs_init_estimate(&s, NULL) != NCS_ERR_NULL) FAIL("ncs_init_estimate(NULL)");
     xhat[0] = (ncs_real)0.01;
     if (ncs_init_estimate(&s, xhat) != NCS_OK || NCS_STATE_X(&s)[NCS_STATE_XI_HAT_OFFSET] != xhat[0]) FAIL("ncs_init_estimate");
-    for (status = -6; status <= 2; ++status) {
+    for (status = -7; status <= 2; ++status) {
         if (ncs_status_string(status) == NULL || strlen(ncs_status_string(status)) == 0) FAIL("status string");
     }
     if (reentrancy() != 0) return 1;
@@ -144,7 +145,7 @@ int main(int argc, char **argv)
     ncs_init(&s);
     for (it = 0; it < iterations; ++it) {
         int valid = uniform01(&rng) < 0.8;
-        int bad_y, bad_ref = 0, use_aux = uniform01(&rng) < 0.5;
+        int bad_y, out_of_range, bad_ref = 0, use_aux = uniform01(&rng) < 0.5;
         ncs_real aux[NCS_AUX_SIZE];
         double scale = uniform01(&rng) < 0.9 ? 0.3 : 1e6;
         y = to_real(pick(&rng, scale));
@@ -153,13 +154,17 @@ int main(int argc, char **argv)
             if (!isfinite(ref[i])) bad_ref = 1;
         }
         bad_y = valid && !isfinite(y);
+        out_of_range = valid && !bad_y && ((double)y < NCS_Y_MIN || (double)y > NCS_Y_MAX);
         before = s;
         u = (ncs_real)12345.0;
         status = ncs_step_ex(&s, y, ref, valid, &u, use_aux ? aux : NULL);
-        if (status < NCS_ERR_INTERNAL || status > NCS_DROPPED) FAIL("unknown status %d", status);
-        counts[status - NCS_ERR_INTERNAL]++;
+        if (status < NCS_ERR_RANGE || status > NCS_DROPPED) FAIL("unknown status %d", status);
+        counts[status - NCS_ERR_RANGE]++;
         if (bad_y && status != NCS_ERR_MEASUREMENT) FAIL("non-finite y_m gave status %d", status);
-        if (!bad_y && bad_ref && status != NCS_ERR_REFERENCE) FAIL("non-finite reference gave status %d", status);
+        if (out_of_range && status != NCS_ERR_RANGE) FAIL("y_m = %g outside the range gave status %d", (double)y, status);
+        if (!bad_y && !out_of_range && bad_ref && status != NCS_ERR_REFERENCE)
+            FAIL("non-finite reference gave status %d", status);
+        if (status == NCS_ERR_RANGE && !out_of_range) FAIL("y_m = %g inside the range gave NCS_ERR_RANGE", (double)y);
         if (status < 0) {
             if (!same_state(&s, &before)) FAIL("error status %d changed the state", status);
             if (s.rejected != before.rejected + 1) FAIL("rejected counter");
@@ -171,9 +176,19 @@ int main(int argc, char **argv)
             if (s.steps != before.steps + 1) FAIL("steps counter");
             if (use_aux && memcmp(aux, s.aux, sizeof(aux)) != 0) FAIL("aux output differs from state aux");
         }
-        if (uniform01(&rng) < 0.02) ncs_init(&s); /* restart now and then from the design's state */
+        if (uniform01(&rng) < 0.02) { /* restart now and then: the design's state, or any finite estimate */
+            if (uniform01(&rng) < 0.5) {
+                ncs_init(&s);
+            } else {
+                for (i = 0; i < NCS_N; ++i) {
+                    do xhat[i] = to_real(pick(&rng, 10.0)); while (!isfinite(xhat[i]));
+                }
+                if (ncs_init_estimate(&s, xhat) != NCS_OK) FAIL("ncs_init_estimate(finite)");
+            }
+        }
     }
-    printf("fuzz ok: %ld calls; ok %ld, dropped %ld, err_measurement %ld, err_reference %ld, err_nonfinite %ld, "
-           "err_internal %ld\n", iterations, counts[5], counts[6], counts[3], counts[2], counts[1], counts[0]);
+    printf("fuzz ok: %ld calls; ok %ld, dropped %ld, err_measurement %ld, err_range %ld, err_reference %ld, "
+           "err_nonfinite %ld, err_internal %ld\n", iterations, counts[6], counts[7], counts[4], counts[0], counts[3],
+           counts[2], counts[1]);
     return 0;
 }

@@ -30,7 +30,8 @@ from ncskit.design import (
     pendulum_design,
     plant_step,
 )
-from ncskit.export import EXPORT_FILES, FLOAT_ACCURACY, export_c, fresh_state_ranges, generated_controller_function
+from ncskit.export import (EXPORT_FILES, FLOAT_ACCURACY, export_c, fresh_state_ranges, generated_controller_function,
+                           measurement_range)
 from ncskit.export import digest as digest_module
 from ncskit.export.digest import certificate_digest
 from ncskit.verification import Certificate, Check, certify
@@ -257,7 +258,8 @@ def test_sanitizers_loop_and_fuzz(exported):
         assert "runtime error" not in res.stderr and "Sanitizer" not in res.stderr, res.stderr[-2000:]
         assert res.stdout.startswith("fuzz ok")
         counts = dict(re.findall(r"(\w+) (\d+)", res.stdout.split(";", 1)[1]))
-        assert all(int(counts[k]) > 100 for k in ("ok", "dropped", "err_measurement", "err_reference")), res.stdout
+        assert all(int(counts[k]) > 100 for k in ("ok", "dropped", "err_measurement", "err_range", "err_reference")), \
+            res.stdout
 
 
 @pytest.fixture(scope="module")
@@ -326,9 +328,15 @@ def test_other_designs_match_python(variant, tmp_path):
     R, D = _inputs(d, steps)
     _, G = loop_rollout(d, steps)(initial_loop_state(d), R, D)
     u_py = diag_layout(d.n).get(G.T, "u")[:, 0]
-    du = np.abs(c["u"] - u_py)
-    assert np.all(du <= 1e-12 * (1 + np.abs(u_py))), f"{variant}: max |du| = {du.max():.3g} at {int(du.argmax())}"
-    assert np.all(c["status"] == 0) and np.max(np.abs(u_py)) > 0.1
+    # the C wrapper rejects a measurement outside Omega's x1 range (NCS_ERR_RANGE); the Python loop has no such
+    # check, so the two agree up to the first such sample (classic Smith diverges on the pendulum)
+    y_lo, y_hi = measurement_range(d)
+    outside = np.flatnonzero((c["y_m"] < y_lo) | (c["y_m"] > y_hi))
+    end = int(outside[0]) if outside.size else steps
+    du = np.abs(c["u"] - u_py)[:end]
+    assert np.all(du <= 1e-12 * (1 + np.abs(u_py[:end]))), f"{variant}: max |du| = {du.max():.3g} at {int(du.argmax())}"
+    assert np.all(c["status"][:end] == 0) and np.max(np.abs(u_py[:end])) > 0.1 and end > 1000
+    assert np.all(c["status"][outside] == -6)  # NCS_ERR_RANGE
 
 
 @pytest.fixture(scope="module")

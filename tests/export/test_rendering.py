@@ -7,7 +7,8 @@ import pytest
 
 from ncskit.design import aux_layout, controller_layout, pendulum_design
 from ncskit.design.codegen import fill_placeholders
-from ncskit.export import EXPORT_FILES, HOST_TEMPLATES, export_c, render_template, template_names
+from ncskit.export import EXPORT_FILES, HOST_TEMPLATES, TARGETS, export_c, render_template, template_names
+from ncskit.export.fmu import FMU_TEMPLATES
 from ncskit.export.render import template_placeholders
 
 
@@ -21,8 +22,12 @@ def test_fill_refuses_missing_and_unused_values():
     assert fill_placeholders("@X@", {"X": "@Y@"}) == "@Y@"  # a value is inserted once, never re-expanded
 
 
-def test_every_template_is_used_by_the_host_export():
-    assert sorted(HOST_TEMPLATES.values()) == list(template_names())
+def test_every_template_is_used_by_an_export():
+    used = set(HOST_TEMPLATES.values())
+    for target in TARGETS.values():
+        used |= set(target.templates.values()) | {t for t in (target.makefile_rules, target.cmake_rules) if t}
+    used |= set(FMU_TEMPLATES.values())
+    assert sorted(used) == list(template_names())
     assert set(HOST_TEMPLATES) <= set(EXPORT_FILES)
     with pytest.raises(ValueError, match="no such template"):
         render_template("nope.in", {})
