@@ -272,17 +272,21 @@ def instructions(ticks) -> np.ndarray:
     return np.rint(np.asarray(ticks, dtype=float) * TICK_NS / 2 ** ICOUNT_SHIFT).astype(int)
 
 
-def measure_cortex_m(directory, steps: int = DEFAULT_STEPS, make_args=()) -> tuple[CortexMFigures, np.ndarray]:
-    """Build a ``--target cortex-m4f`` export (in a temporary copy) and measure it.
+def measure_cortex_m(directory, steps: int = DEFAULT_STEPS, make_args=(),
+                     in_place: bool = False) -> tuple[CortexMFigures, np.ndarray]:
+    """Build a ``--target cortex-m4f`` export and measure it.
 
     Parameters
     ----------
     directory : str or Path
-        The export (``export_c(..., target="cortex-m4f")``); it is not modified.
+        The export (``export_c(..., target="cortex-m4f")``).
     steps : int
         Steps of the example loop run under QEMU.
     make_args : sequence of str
         Extra ``make`` arguments (e.g. ``ARM_CFLAGS=...``).
+    in_place : bool
+        Build in ``directory`` itself (its ``arm/`` folder); by default in a temporary copy, leaving the
+        directory as it was.
 
     Returns
     -------
@@ -298,25 +302,29 @@ def measure_cortex_m(directory, steps: int = DEFAULT_STEPS, make_args=()) -> tup
     if problem:
         raise RuntimeError(problem)
     src = Path(directory)
-    header = next(src.glob("*_controller.h"))
-    real = "float" if "typedef float " in header.read_text() else "double"
+    if in_place:
+        return _measure(src, steps, make_args)
     with tempfile.TemporaryDirectory(prefix="ncskit-m4f-") as tmp:
         work = Path(tmp) / "bundle"
         shutil.copytree(src, work, ignore=shutil.ignore_patterns("arm", "build*", "*.o"))
-        _run(["make", "-s", "cortex-m4f", *make_args], cwd=work)
-        full = section_sizes(work / "arm" / "footprint.elf")
-        base = section_sizes(work / "arm" / "footprint_base.elf")
-        diff = {key: full.get(key, 0) - base.get(key, 0) for key in (".text", ".rodata", ".data", ".bss")}
-        ci = [work / "arm" / f"{stem}.ci" for stem in (header.stem, "controller")]
-        stack_static, path = static_stack(ci)
-        run = qemu_trajectory(work, steps)
-        flag_text = _run(["make", "-s", "arm-flags", *make_args], cwd=work).stdout.strip()
+        return _measure(work, steps, make_args)
+
+
+def _measure(work: Path, steps: int, make_args) -> tuple[CortexMFigures, np.ndarray]:
+    header = next(work.glob("*_controller.h"))
+    real = "float" if "typedef float " in header.read_text() else "double"
+    _run(["make", "-s", "cortex-m4f", *make_args], cwd=work)
+    full = section_sizes(work / "arm" / "footprint.elf")
+    base = section_sizes(work / "arm" / "footprint_base.elf")
+    diff = {key: full.get(key, 0) - base.get(key, 0) for key in (".text", ".rodata", ".data", ".bss")}
+    stack_static, path = static_stack([work / "arm" / f"{stem}.ci" for stem in (header.stem, "controller")])
+    run = qemu_trajectory(work, steps)
+    flag_text = _run(["make", "-s", "arm-flags", *make_args], cwd=work).stdout.strip()
     version = _run(["arm-none-eabi-gcc", "--version"], cwd=None).stdout.splitlines()[0]
     ins = instructions(run["ticks"])
     figures = CortexMFigures(real, diff[".text"], diff[".rodata"], diff[".data"], diff[".bss"], stack_static,
                              path, int(np.max(run["stack"])),
-                             (int(ins.min()), int(np.median(ins)), int(ins.max())), steps, version,
-                             flag_text)
+                             (int(ins.min()), int(np.median(ins)), int(ins.max())), steps, version, flag_text)
     return figures, run
 
 

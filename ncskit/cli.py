@@ -8,7 +8,7 @@ import sys
 __all__ = ["main"]
 
 # Each name is a module in ncskit/commands with register(subparsers).
-COMMANDS = ("demo", "export_c", "simulate", "certify")
+COMMANDS = ("demo", "export_c", "export_fmu", "simulate", "certify")
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ncskit", description=__doc__)

@@ -8,7 +8,8 @@ def run(args) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``design``, ``out``, ``force``, ``certificate``, ``no_certify``, ``float``.
+        ``design``, ``out``, ``force``, ``certificate``, ``no_certify``, ``float``, ``target``, ``prefix``,
+        ``no_measure``.
 
     Returns
     -------
@@ -19,7 +20,7 @@ def run(args) -> int:
     --------
     >>> import argparse, contextlib, io, tempfile
     >>> args = argparse.Namespace(design=None, out=tempfile.mkdtemp(), force=False, certificate=None,
-    ...                           no_certify=True, float=False)
+    ...                           no_certify=True, float=False, target="host", prefix="ncs", no_measure=False)
     >>> with contextlib.redirect_stdout(io.StringIO()) as printed:
     ...     status = run(args)
     >>> status, printed.getvalue().startswith("ncskit export-c: design")
@@ -36,6 +37,9 @@ def run(args) -> int:
         real="float" if args.float else "double",
         force=args.force,
         compute_certificate=not args.no_certify,
+        prefix=args.prefix,
+        target=args.target,
+        measure=not args.no_measure,
     )
     dg = result.digest
     ops = result.operations
@@ -49,6 +53,13 @@ def run(args) -> int:
     else:
         print(f"  certificate: none, {dg.source}; the header says NCS_CERT_PRESENT 0")
     print(f"  wrote {len(result.files)} files to {result.directory}: " + ", ".join(result.files))
+    for f in result.target_figures:
+        print(f"  {result.target} {f.real}: flash {f.flash} B (text {f.text} + rodata {f.rodata}), RAM {f.data + f.bss} B "
+              f"(data + bss, ncs_state included) + stack {f.stack_measured} B measured ({f.stack_static} B call graph), "
+              f"instructions/step min {f.instructions[0]} median {f.instructions[1]} max {f.instructions[2]} "
+              f"({f.steps} steps under QEMU)")
+    if result.target != "host" and not result.target_figures:
+        print(f"  {result.target}: {result.target_note}")
     print(f"  build: make -C {result.directory}   (or cmake -S {result.directory} -B {result.directory}/build)")
     return 0
 
@@ -82,4 +93,9 @@ def register(sub) -> None:
     p.add_argument("--no-certify", action="store_true",
                    help="do not compute a certificate when none is given (header says NCS_CERT_PRESENT 0)")
     p.add_argument("--float", action="store_true", help="single precision controller (casadi_real = float)")
+    p.add_argument("--target", default="host", choices=("host", "cortex-m4f"),
+                   help="also write the build files of this machine (cortex-m4f: arm-none-eabi-gcc, QEMU mps2-an386)")
+    p.add_argument("--prefix", default="ncs", help="prefix of every C name and of the wrapper's files (default ncs)")
+    p.add_argument("--no-measure", action="store_true",
+                   help="with --target cortex-m4f: do not build and run it to report flash, RAM, stack, instructions")
     p.set_defaults(func=run)

@@ -77,23 +77,10 @@ def _csv(text: str) -> np.ndarray:
     return np.genfromtxt(io.StringIO(text), delimiter=",", names=True)
 
 
-def _inputs(design, N):
-    """Reference rows and disturbance samples with math.sin, in ncskit's operation order."""
-    h, n = design.timing.h, design.n
-    ref, sc = design.reference, design.scenario
-    t = np.arange(N) * h
-    R = np.array([[ref.amplitude * ref.omega**k * math.sin(ref.omega * tk + k * np.pi / 2) for tk in t]
-                  for k in range(n + 1)])
-    R[0] = R[0] + ref.offset
-    D = np.array([sc.d_amplitude * math.sin(sc.d_omega * tk) for tk in t]) if sc.disturbance == "sine" \
-        else np.zeros(N)
-    return R, D[None, :]
-
-
 # ---------------------------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def design():
-    return pendulum_design()
+def design(pendulum):
+    return pendulum
 
 
 @pytest.fixture(scope="module")
@@ -114,11 +101,8 @@ def c_run(gcc_build):
 
 
 @pytest.fixture(scope="module")
-def py_run(design):
-    N = int(round(design.scenario.t_final / design.timing.h))
-    R, D = _inputs(design, N)
-    _, G = loop_rollout(design, N)(initial_loop_state(design), R, D)
-    return {"R": R, "G": G.T, "N": N}
+def py_run(pendulum_python_loop):
+    return pendulum_python_loop
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -201,12 +185,12 @@ def test_c_loop_matches_python_loop(c_run, py_run, design):
     assert np.max(np.abs(u_py)) > 1.0  # the comparison is not a trivially quiet run
 
 
-def test_dropped_measurements_predict_open_loop(gcc_build, design):
+def test_dropped_measurements_predict_open_loop(gcc_build, design, loop_inputs):
     """Every 7th measurement dropped: the C loop equals a Python loop calling controller_step with valid = 0."""
     steps, period = 1500, 7
     c = _csv(_run([str(gcc_build["exe"]), str(steps), str(period)]).stdout)
     ctrl, plant = controller_step(design), plant_step(design)
-    R, D = _inputs(design, steps)
+    R, D = loop_inputs(design, steps)
     m = design.timing.m
     x = design.x0.copy()
     state = initial_controller_state(design)
@@ -316,7 +300,7 @@ VARIANTS = {
 
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
-def test_other_designs_match_python(variant, tmp_path):
+def test_other_designs_match_python(variant, tmp_path, loop_inputs):
     """Other plants, n = 3, every predictor kind, f_only with box projection, no delay: 2 s of the loop."""
     name, changes = VARIANTS[variant]
     d = BENCHMARK_DESIGNS[name]()
@@ -325,7 +309,7 @@ def test_other_designs_match_python(variant, tmp_path):
     export_c(d, tmp_path, compute_certificate=False)
     exe = _build(GCC, ["-std=c99", "-O0", "-Wall", "-Wextra", "-Werror"], tmp_path, "o0")["exe"]
     c = _csv(_run([str(exe), str(steps)]).stdout)
-    R, D = _inputs(d, steps)
+    R, D = loop_inputs(d, steps)
     _, G = loop_rollout(d, steps)(initial_loop_state(d), R, D)
     u_py = diag_layout(d.n).get(G.T, "u")[:, 0]
     # the C wrapper rejects a measurement outside Omega's x1 range (NCS_ERR_RANGE); the Python loop has no such
