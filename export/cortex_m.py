@@ -391,16 +391,21 @@ def cortex_m_text(figures) -> str:
              "`.data`/`.bss`, semihosting command line, SysTick counter, stack probe), `mps2_an386.ld` (memory "
              "map), `footprint.c` (the smallest program that runs the controller).",
              "",
-             "Results against the host build of the same precision: the arithmetic is the same on both machines "
-             "(IEEE 754 binary64 in software (libgcc) or binary32 on the FPU, round to nearest, no fused "
-             "multiply-add: `-ffp-contract=off`, `-std=c99`; `sqrt`, `fmin` and `fmax` are exact or correctly "
-             "rounded on both), so with the same libm results the trajectories are bit-identical (tested with one "
-             "portable `exp`/`expf`/`sin`/`cos`/`pow` linked into both builds). With each machine's own libm, "
-             "newlib's `exp`, `expf`, `sin` and `pow` differ from glibc's in the last bit for about 10 % of the "
-             "arguments, so the trajectories then differ at rounding level (amplified by the fast observer)."]
+             "Results against the host build of the same precision: the operations are the same on both "
+             "machines (IEEE 754 binary32 on the FPv4-SP unit for float, binary64 in libgcc's software routines for "
+             "double, round to nearest, no fused multiply-add: `-ffp-contract=off`, `-std=c99`; `sqrt`, `fmin` and "
+             "`fmax` exact or correctly rounded on both), except libm: newlib's `exp`, `expf`, `sin`, `cos` and "
+             "`pow` differ from glibc's in the last bit for about 10 % of the arguments. With one portable libm "
+             "linked into both builds (ncskit's tests) the trajectories are bit-identical; the one exception seen: "
+             "under QEMU 7.2, libgcc's soft-float `1 - b` for 2^-33 <= b < 2^-32 (an alignment shift of 33 "
+             "bits) comes out one ulp below the correctly rounded result for about half of such b (0.8 ulp from "
+             "the exact value), which on the pendulum benchmark first happens after 7.85 s in double; whether "
+             "QEMU or libgcc is at fault needs a real board. With each machine's own libm the trajectories "
+             "differ at rounding "
+             "level, amplified by a fast observer (pendulum, 20 s: max |du| 3.3e-12 in double, 2.1e-3 in float)."]
     if figures is None:
-        lines += ["", "Not measured at export time (`ncskit export-c --target cortex-m4f --measure` builds it and "
-                      "runs it under QEMU)."]
+        lines += ["", "Not measured at export time (`ncskit export-c --target cortex-m4f` without `--no-measure` "
+                      "builds it and runs it under QEMU; `make cortex-m4f size qemu` does the same here)."]
         return "\n".join(lines) + "\n"
     if isinstance(figures, str):
         lines += ["", f"Not measured at export time: {figures}."]

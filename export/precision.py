@@ -1,8 +1,8 @@
 """Precision of the export: what a float controller costs against the double one, measured and bounded.
 
-``FLOAT_ACCURACY`` holds the figures measured on the pendulum benchmark (design 21b86ded42f0: 20 s,
-rollout at m = 50 in 5 sub-steps, observer poles -100 and -200, |u| up to 3.95; CasADi 3.8.2, gcc 12,
-x86-64; tracking figures use y_d(t - T) at the example's sample times, t >= 10 s) and the relative
+``FLOAT_ACCURACY`` holds the figures measured on the pendulum benchmark (design 216c2b313586: 20 s,
+rollout at m = 50, |u| up to 3.95; CasADi 3.8.2, gcc 12, x86-64; the float export calling float libm
+and with the float RBF clamps; tracking figures use y_d(t - T) at the example's sample times, t >= 10 s) and the relative
 bounds ``tests/export/test_export_c.py`` checks on any design. The fast observer (L of order 1e4)
 amplifies the float rounding of the innovation y_m - c^T xi_hat. The double export reproduces
 ``loop_rollout`` to |du| <= 1e-12 (1 + |u|) at every step (bit for bit on this machine).
@@ -12,13 +12,13 @@ from __future__ import annotations
 __all__ = ["FLOAT_ACCURACY", "precision_text"]
 
 FLOAT_ACCURACY = {
-    "design": "pendulum_design() 21b86ded42f0 (rollout in 5 sub-steps, m = 50, f_and_g, observer poles -100, -200), 20 s",
-    "measured_max_abs_du": 1.6e-3,
+    "design": "pendulum_design() 216c2b313586 (rollout, m = 50, f_and_g), 20 s",
+    "measured_max_abs_du": 1.55e-3,
     "measured_max_abs_u": 3.95,
-    "measured_max_abs_dx1": 1.8e-5,
+    "measured_max_abs_dx1": 2.75e-5,
     "measured_max_abs_x1": 0.106,
     "measured_tracking_double": 4.006e-3,
-    "measured_tracking_float": 4.025e-3,
+    "measured_tracking_float": 4.019e-3,
     "bound_rel_du": 2e-3,
     "bound_rel_dx1": 1e-3,
     "bound_rel_tracking": 0.05,

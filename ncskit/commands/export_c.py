@@ -54,10 +54,10 @@ def run(args) -> int:
         print(f"  certificate: none, {dg.source}; the header says NCS_CERT_PRESENT 0")
     print(f"  wrote {len(result.files)} files to {result.directory}: " + ", ".join(result.files))
     for f in result.target_figures:
-        print(f"  {result.target} {f.real}: flash {f.flash} B (text {f.text} + rodata {f.rodata}), RAM {f.data + f.bss} B "
-              f"(data + bss, ncs_state included) + stack {f.stack_measured} B measured ({f.stack_static} B call graph), "
-              f"instructions/step min {f.instructions[0]} median {f.instructions[1]} max {f.instructions[2]} "
-              f"({f.steps} steps under QEMU)")
+        print(f"  {result.target} {f.real}: flash {f.flash} B (text {f.text} + rodata {f.rodata}), "
+              f"RAM {f.data + f.bss} B (data + bss, ncs_state included) + stack {f.stack_measured} B measured "
+              f"({f.stack_static} B call graph), instructions/step min {f.instructions[0]} median "
+              f"{f.instructions[1]} max {f.instructions[2]} ({f.steps} steps under QEMU)")
     if result.target != "host" and not result.target_figures:
         print(f"  {result.target}: {result.target_note}")
     print(f"  build: make -C {result.directory}   (or cmake -S {result.directory} -B {result.directory}/build)")
