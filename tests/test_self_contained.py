@@ -25,6 +25,9 @@ PATTERNS = {
 # (file, text of the line) -> why the word is fine there
 ALLOWED = {
     ("LICENSE", "WHETHER IN CONTRACT"): "the license text",
+    ("export/templates/fmi2FunctionTypes.h.in", "WHETHER IN CONTRACT"): "the FMI standard header's BSD license text",
+    ("export/templates/fmi2Functions.h.in", "WHETHER IN CONTRACT"): "the FMI standard header's BSD license text",
+    ("export/templates/fmi2TypesPlatform.h.in", "WHETHER IN CONTRACT"): "the FMI standard header's BSD license text",
     ("design/basis.py", "contract the first axis"): "contract as a verb: a tensor contraction",
     ("tests/export/fuzz_driver.c", "Fuzz and contract driver"): "the C wrapper's pre- and postconditions",
     ("tests/export/fuzz_driver.c", "the wrapper's contract"): "the C wrapper's pre- and postconditions",
