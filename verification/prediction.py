@@ -11,7 +11,7 @@ import numpy as np
 from .checks import make_check
 from .sdp import max_eig, min_eig, solve
 
-__all__ = ["PredictionBound", "lemma2_prediction", "box_vertices", "lognorm_lmi", "prediction_bound"]
+__all__ = ["PredictionBound", "lemma2_prediction", "box_vertices", "lognorm_lmi", "lognorm_candidates", "prediction_bound"]
 
 
 @dataclass(frozen=True)
@@ -114,6 +114,42 @@ def lognorm_lmi(mats, nu):
     return Pv, max(nu, nu_true)
 
 
+def lognorm_candidates(mats) -> tuple:
+    """The values of nu at which (T13) is tried: near the spectral abscissa, and up to where P = I works.
+
+    Below ``nu_min``, the largest real part of the vertex eigenvalues, (T13) is infeasible; at
+    ``nu_I = max_i lambda_max((J_i + J_i^T) / 2)`` it is feasible with P = I. The grid has six points
+    just above ``nu_min`` (where a common P of a small box is best) and four between ``nu_min`` and ``nu_I``
+    (where a wide box of stable vertices, which has no common P near ``nu_min``, still has one).
+
+    Parameters
+    ----------
+    mats : list of (n, n) ndarray
+        The vertex matrices J_i.
+
+    Returns
+    -------
+    (list of float, list of float)
+        The tier near ``nu_min`` and the wide tier up to ``nu_I``; never zero (the bound divides by nu).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> near, wide = lognorm_candidates([np.array([[0.0, 1.0], [-4.0, -0.3]])])
+    >>> min(near) > -0.15, round(max(wide), 4)   # spectral abscissa -0.15; (J + J^T)/2 has 1.3575
+    (True, 1.3575)
+    """
+    nu_min = max(float(np.max(np.linalg.eigvals(J).real)) for J in mats)
+    nu_I = max(max_eig(0.5 * (J + J.T)) for J in mats)
+
+    def nonzero(nu):
+        return 1e-6 if abs(nu) < 1e-9 else nu
+
+    near = [nonzero(nu_min * f if nu_min > 0 else nu_min / f + 1e-6) for f in (1.02, 1.1, 1.25, 1.5, 2.0, 3.0)]
+    wide = [nonzero(nu_min + s * (nu_I - nu_min)) for s in (0.1, 0.3, 0.6, 1.0)] if nu_I > nu_min else []
+    return near, wide
+
+
 def prediction_bound(A_s, b, J_lo, J_hi, horizon, delta_bar, P_e, level) -> PredictionBound | None:
     """Groenwall over the rollout horizon 2T (T14) with the best weight P found over a grid of nu.
 
@@ -152,26 +188,27 @@ def prediction_bound(A_s, b, J_lo, J_hi, horizon, delta_bar, P_e, level) -> Pred
     True
     """
     mats = [A_s + np.outer(b, th) for th in box_vertices(J_lo, J_hi)]
-    # smallest possible nu: the largest real part of the vertex eigenvalues
-    nu_min = max(float(np.max(np.linalg.eigvals(J).real)) for J in mats)
     best = None
-    for f in (1.02, 1.1, 1.25, 1.5, 2.0, 3.0):
-        nu = nu_min * f if nu_min > 0 else nu_min / f + 1e-6
-        if abs(nu) < 1e-9:
-            nu = 1e-6
-        res = lognorm_lmi(mats, nu)
-        if res is None:
-            continue
-        P, nu_c = res
-        Le = np.linalg.cholesky(P_e)
-        Li = np.linalg.inv(Le)
-        eP = math.sqrt(level * max_eig(Li @ P @ Li.T))
-        grow = math.exp(nu_c * horizon)
-        integ = (grow - 1) / nu_c if abs(nu_c) > 1e-12 else horizon
-        rP = grow * eP + math.sqrt(float(b @ P @ b)) * delta_bar * integ
-        r = rP / math.sqrt(min_eig(P))
-        if best is None or r < best.r_p:
-            best = PredictionBound(r_p=r, r_pP=rP, P=P, nu=nu_c)
+    near, wide = lognorm_candidates(mats)
+    # the wide tier is tried only when no nu near the spectral abscissa is feasible (a wide box of stable
+    # vertices): a box with a common P there never needs its SDP solves
+    for tier in (near, wide):
+        for nu in tier:
+            res = lognorm_lmi(mats, nu)
+            if res is None:
+                continue
+            P, nu_c = res
+            Le = np.linalg.cholesky(P_e)
+            Li = np.linalg.inv(Le)
+            eP = math.sqrt(level * max_eig(Li @ P @ Li.T))
+            grow = math.exp(nu_c * horizon)
+            integ = (grow - 1) / nu_c if abs(nu_c) > 1e-12 else horizon
+            rP = grow * eP + math.sqrt(float(b @ P @ b)) * delta_bar * integ
+            r = rP / math.sqrt(min_eig(P))
+            if best is None or r < best.r_p:
+                best = PredictionBound(r_p=r, r_pP=rP, P=P, nu=nu_c)
+        if best is not None:
+            break
     return best
 
 
