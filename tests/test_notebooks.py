@@ -25,7 +25,7 @@ def run_notebook(path: Path, **params):
 def test_one_notebook_per_proof_step():
     stems = [p.stem for p in ALL]
     assert stems == ["01_b0_and_kyp", "02_observer_uub", "03_predictor_identity", "04_closed_loop_uub",
-                     "05_code_generation"], stems
+                     "05_code_generation", "06_rigorous_constants"], stems
 
 
 @pytest.mark.parametrize("path", ALL, ids=[p.stem for p in ALL])
@@ -47,6 +47,7 @@ TAMPERING = [
     ("03_predictor_identity.ipynb", "flip_sign", "predictor identity"),
     ("04_closed_loop_uub.ipynb", "shrink_radius", "leaves the certified tube"),
     ("05_code_generation.ipynb", "perturb_initial_state", "C and Python differ"),
+    ("06_rigorous_constants.ipynb", "below_sup", "bound below a value the function reaches"),
 ]
 
 

@@ -12,9 +12,10 @@ The proof assumes, on the region R = Omega x [-U, U] (U = u_max, v = u(t - 2T)):
 ``compute_assumptions`` obtains these from the true f, g for the shipped benchmarks, one step per function:
 the dense grid of Omega and the plant's values on it (``_sample_plant``), W* by least squares constrained to the
 projection set (``_fit_ideal_weight``), eps_f and eps_g as the grid maximum plus a second-order Taylor margin
-between grid points plus a curvature margin (``_approximation_errors``, T2a), the ranges of f and g
-(``_plant_ranges``), delta_W (``_weight_error_bound``, T3), and the Jacobian box and L_h as the larger of the grid
-and IPOPT-multistart maxima (``_jacobian_box``, ``_centred_lipschitz``, T6).
+between grid points plus a third-order remainder (``_approximation_errors``, T2a), and delta_W
+(``_weight_error_bound``, T3). The plant constants (the Jacobian box and L_h of T6, the third-derivative bounds of
+the remainder, the ranges of f and g, the margins of Assumption 3) are rigorous interval branch-and-bound bounds
+(``ncskit.verification.plant_bounds``); the grid values are kept beside them as a falsification aid.
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ import numpy as np
 
 from .certificate import jsonable_fields
 from .checks import make_check
-from .optimize import maximize
+from .plant_bounds import GAUSSIAN_THIRD_SUP, plant_bounds
 
 __all__ = ["Assumptions", "compute_assumptions", "assumption_checks", "grid_points", "set_radius", "weight_parts",
            "join_weights"]
@@ -68,13 +69,13 @@ class Assumptions:
     hw : ndarray
         Half grid steps: every point of Omega is within hw (componentwise) of a grid point.
     L_h_grid : float
-        The grid part of L_h (before the IPOPT maxima).
+        The grid maximum of ||dh/dx - K|| (a value L_h is reached near; L_h itself is the rigorous bound).
     f_abs_sup : float
-        sup_Omega |f| (grid plus Taylor margin).
+        sup_Omega |f| (rigorous upper bound).
     g_min, g_max : float
-        The range of g on Omega (grid plus Taylor margin), for the clip condition (T18b).
+        The range of g on Omega (rigorous outer bounds), for the clip condition (T18b).
     L_h_uncentred : float
-        L_h^0 = sup_R ||dh/dx|| (not centred), for (T12).
+        L_h^0 = sup_R ||dh/dx|| (not centred, rigorous upper bound), for (T12).
     source : str
         How the numbers were obtained.
 
@@ -249,7 +250,7 @@ def _psi_norm_factors(design) -> tuple:
 # ---- the checks of the assumptions ----------------------------------------------------------------------------
 
 def assumption_checks(design, asm: Assumptions) -> list:
-    """Assumption 3 (g_d >= |g| >= g0, sign of g) on a grid of Omega (T2b), and W* inside the projection set (T3).
+    """Assumption 3 (g_d >= |g| >= g0, sign of g) on Omega (T2b, rigorous), and W* inside the projection set (T3).
 
     Parameters
     ----------
@@ -269,15 +270,17 @@ def assumption_checks(design, asm: Assumptions) -> list:
     [('assumption_g_bounds', True), ('projection_contains_W_star', True)]
     """
     plant = design.plant
+    bounds = plant_bounds(design)
+    # rigorous lower bounds over Omega decide; a 41^n grid gives the values reached, printed beside them
+    lo_margin, hi_margin = bounds.g_sign_margin, bounds.g_d_margin
     X = plant.omega.grid(41)
     g = np.array(plant.g_function()(X.T)).ravel()
     gd = np.array(plant.g_d_function()(X.T)).ravel()
     sg = plant.g_sign * g
-    lo_margin = float(np.min(sg) - plant.g0)
-    hi_margin = float(np.min(gd - np.abs(g)))
     out = [make_check(
         "assumption_g_bounds", min(lo_margin, hi_margin), 0.0, ">=",
-        f"sign(g) g - g0 >= {lo_margin:.4g} and g_d - |g| >= {hi_margin:.4g} on a 41^n grid of Omega", "(T2b)")]
+        f"sign(g) g - g0 >= {lo_margin:.4g} and g_d - |g| >= {hi_margin:.4g} on Omega (interval branch and "
+        f"bound; grid minima {float(np.min(sg) - plant.g0):.4g}, {float(np.min(gd - sg)):.4g})", "(T2b)")]
     ad = design.adaptation
     out.append(make_check(
         "projection_contains_W_star", asm.rho_star, ad.rho, "<=",
@@ -301,7 +304,7 @@ class _PlantSamples:
     g: np.ndarray          # g, its gradient and Hessians
     dg: np.ndarray
     Hg: np.ndarray
-    T3f: float             # bounds of the directional third derivatives of f0 and g
+    T3f: float             # rigorous bounds of the directional third derivatives of f0 and g
     T3g: float
     Phi: np.ndarray        # (N, l) basis values
     diff: np.ndarray       # (N, l, n) x - mu_i
@@ -319,20 +322,6 @@ def _plant_parts(design):
     return x, design.plant.f(x) - ca.mtimes(As_row, x), design.plant.g(x)
 
 
-def _third_bounds(design, X):
-    """Bounds of the directional third derivatives of f0 and g on Omega: twice the sampled maximum of the
-    Frobenius norm of the third-derivative tensor on a coarse grid (a sampled, not a proven, bound)."""
-    n = design.n
-    x, f0, g = _plant_parts(design)
-    out = []
-    for expr in (f0, g):
-        H = ca.hessian(expr, x)[0]
-        T = ca.jacobian(ca.reshape(H, n * n, 1), x)
-        F = ca.Function("t3", [x], [ca.sumsqr(T)]).map(X[::7].shape[0])
-        out.append(2.0 * float(np.sqrt(np.max(np.array(F(X[::7].T))))))
-    return out
-
-
 def _sample_plant(design) -> _PlantSamples:
     """Evaluate f0, g, their derivatives and the basis on the dense grid of Omega."""
     n = design.n
@@ -344,16 +333,16 @@ def _sample_plant(design) -> _PlantSamples:
     x, f0, g = _plant_parts(design)
     parts = [f0, ca.jacobian(f0, x).T, ca.hessian(f0, x)[0], g, ca.jacobian(g, x).T, ca.hessian(g, x)[0]]
     res = ca.Function("plant_parts", [x], parts).map(X.shape[0])(X.T)
-    T3f, T3g = _third_bounds(design, X)
+    bounds = plant_bounds(design)
     Phi = basis.phi_numpy(X)
     diff = X[:, None, :] - basis.centers[None, :, :]
     return _PlantSamples(
         X=X, points=pts, hw=0.5 * (hi - lo) / (pts - 1),
         f0=np.array(res[0]).ravel(), df0=np.array(res[1]).T, H0=np.array(res[2]).reshape(n, n, -1, order="F"),
         g=np.array(res[3]).ravel(), dg=np.array(res[4]).T, Hg=np.array(res[5]).reshape(n, n, -1, order="F"),
-        T3f=T3f, T3g=T3g, Phi=Phi, diff=diff, dPhi=-Phi[:, :, None] * diff / basis.widths**2,
-        # a Gaussian restricted to a line is a 1-D Gaussian of width >= eta_min: sup |z^3 - 3z| e^{-z^2/2} < 1.38
-        third_phi=1.38 / float(np.min(basis.widths)) ** 3, x=x, f0_sx=f0, g_sx=g)
+        T3f=bounds.T3f, T3g=bounds.T3g, Phi=Phi, diff=diff, dPhi=-Phi[:, :, None] * diff / basis.widths**2,
+        # a Gaussian restricted to a line is a 1-D Gaussian of width >= eta_min (plant_bounds.gaussian_third_sup)
+        third_phi=GAUSSIAN_THIRD_SUP / float(np.min(basis.widths)) ** 3, x=x, f0_sx=f0, g_sx=g)
 
 
 def _fit(Phi, target, W0, projection, rho):
@@ -434,21 +423,6 @@ def _approximation_errors(design, s: _PlantSamples, Wf, Wg) -> tuple:
     return eps_f, eps_g
 
 
-def _taylor_margin(grad, hess, hw, third) -> np.ndarray:
-    """Per grid point: how far a function can move within hw of it (first, second and third order)."""
-    return np.abs(grad) @ hw + 0.5 * np.einsum("i,ijk,j->k", hw, np.abs(hess), hw) + \
-        third * float(np.linalg.norm(hw)) ** 3 / 6
-
-
-def _plant_ranges(design, s: _PlantSamples) -> tuple:
-    """(sup_Omega |f|, min_Omega g, max_Omega g) with the Taylor margins of (T2a)."""
-    row = design.gains.A_s[-1, :]
-    f_margin = _taylor_margin(s.df0 + row[None, :], s.H0, s.hw, s.T3f)
-    g_margin = _taylor_margin(s.dg, s.Hg, s.hw, s.T3g)
-    f_abs_sup = float(np.max(np.abs(s.f0 + s.X @ row) + f_margin))
-    return f_abs_sup, float(np.min(s.g - g_margin)), float(np.max(s.g + g_margin))
-
-
 def _weight_error_bound(design, s: _PlantSamples, W_star) -> tuple:
     """(delta_W, phi_sup, psi_sup) of (T3): sup over x of max over the set of |(W* - W)^T psi|, with the
     Lipschitz margin of the sampled maxima (every term is Lipschitz with constant <= c L_Phi)."""
@@ -472,65 +446,15 @@ def _weight_error_bound(design, s: _PlantSamples, W_star) -> tuple:
     return delta_W, phi_sup, phi_sup * norm2
 
 
-def _grid_starts(s: _PlantSamples, U, indices) -> np.ndarray:
-    """IPOPT starts (x, v) at grid points: index j < N is (X_j, -U), j >= N is (X_{j-N}, +U)."""
-    N = s.X.shape[0]
-    return np.array([np.concatenate([s.X[j % N], [(-U if j < N else U)]]) for j in indices])
-
-
 def _jacobian_samples(design, s: _PlantSamples) -> list:
     """dh/dx on the grid at v = -U and v = +U (h is affine in v: its extremes over v lie there)."""
     U = float(design.plant.u_max)
     return [s.df0 + sgn * U * s.dg for sgn in (-1.0, 1.0)]
 
 
-def _jacobian_symbolic(s: _PlantSamples):
-    """(z, dh/dx) with z = (x, v): the Jacobian of h = f0 + g v as a CasADi expression."""
-    v = ca.SX.sym("v")
-    return ca.vertcat(s.x, v), ca.jacobian(s.f0_sx + s.g_sx * v, s.x).T
-
-
-def _search_box(design):
-    U = float(design.plant.u_max)
-    lo, hi = np.array(design.plant.omega.lo), np.array(design.plant.omega.hi)
-    return np.concatenate([lo, [-U]]), np.concatenate([hi, [U]])
-
-
-def _jacobian_box(design, s: _PlantSamples) -> tuple:
-    """(J_lo, J_hi) of (T6): componentwise extremes of dh/dx on R, the larger of the grid and IPOPT extremes."""
-    U = float(design.plant.u_max)
-    Jv = _jacobian_samples(design, s)
-    J_lo = np.minimum(Jv[0].min(0), Jv[1].min(0))
-    J_hi = np.maximum(Jv[0].max(0), Jv[1].max(0))
-    z, Jh = _jacobian_symbolic(s)
-    zlo, zhi = _search_box(design)
-    for i in range(design.n):
-        for sgn in (-1.0, 1.0):
-            top = np.argsort(sgn * np.concatenate([Jv[0][:, i], Jv[1][:, i]]))[-4:]
-            best, _ = maximize(z, sgn * Jh[i], zlo, zhi, _grid_starts(s, U, top))
-            if sgn > 0:
-                J_hi[i] = max(J_hi[i], best)
-            else:
-                J_lo[i] = min(J_lo[i], -best)
-    return J_lo, J_hi
-
-
-def _centred_lipschitz(design, s: _PlantSamples, K) -> tuple:
-    """(L_h, its grid part) of (T6): sup_R ||dh/dx - K||, the larger of the grid and IPOPT maxima."""
-    Jv = _jacobian_samples(design, s)
-    dist = [np.linalg.norm(Jv[i] - K, axis=1) for i in (0, 1)]
-    grid_Lh = float(max(dist[0].max(), dist[1].max()))
-    top = np.argsort(np.concatenate(dist))[-6:]
-    z, Jh = _jacobian_symbolic(s)
-    zlo, zhi = _search_box(design)
-    best, _ = maximize(z, ca.sumsqr(Jh - ca.DM(K)), zlo, zhi, _grid_starts(s, float(design.plant.u_max), top))
-    return max(grid_Lh, float(np.sqrt(max(best, 0.0)))), grid_Lh
-
-
-def _uncentred_lipschitz(design, s: _PlantSamples) -> float:
-    """L_h^0 = sup_R ||dh/dx|| on the grid, for (T12)."""
-    Jv = _jacobian_samples(design, s)
-    return float(max(np.linalg.norm(Jv[0], axis=1).max(), np.linalg.norm(Jv[1], axis=1).max()))
+def _grid_lipschitz(design, s: _PlantSamples, K) -> float:
+    """max over the grid of ||dh/dx - K||: a value L_h is reached near (the falsification side of T6)."""
+    return float(max(np.linalg.norm(J - K, axis=1).max() for J in _jacobian_samples(design, s)))
 
 
 def _compute(design) -> Assumptions:
@@ -541,20 +465,18 @@ def _compute(design) -> Assumptions:
     Wf, Wg = _fit_ideal_weight(design, s)
     W_star = join_weights(design, Wf, Wg)
     eps_f, eps_g = _approximation_errors(design, s, Wf, Wg)
-    f_abs_sup, g_min, g_max = _plant_ranges(design, s)
+    bounds = plant_bounds(design)
     dW = W_star - design.prior
     rho_star = float(np.linalg.norm(dW)) if ad.projection == "ball" else float(np.max(np.abs(dW)))
     delta_W, phi_sup, psi_sup = _weight_error_bound(design, s, W_star)
-    J_lo, J_hi = _jacobian_box(design, s)
-    K = 0.5 * (J_lo + J_hi)
-    L_h, L_h_grid = _centred_lipschitz(design, s, K)
+    J_lo, J_hi, K = bounds.J_lo, bounds.J_hi, bounds.K
     return Assumptions(
         W_star=W_star, rho_star=rho_star, eps_bar=eps_f + U * eps_g, eps_f=eps_f, eps_g=eps_g, delta_W=delta_W,
-        b_d=float(plant.b_d), g0=float(plant.g0), U=U, J_lo=J_lo, J_hi=J_hi, K=K, L_h=L_h,
-        phi_sup=phi_sup, psi_sup=psi_sup, grid_points=s.points, hw=s.hw, L_h_grid=L_h_grid, f_abs_sup=f_abs_sup,
-        g_min=g_min, g_max=g_max, L_h_uncentred=_uncentred_lipschitz(design, s),
+        b_d=float(plant.b_d), g0=float(plant.g0), U=U, J_lo=J_lo, J_hi=J_hi, K=K, L_h=bounds.L_h,
+        phi_sup=phi_sup, psi_sup=psi_sup, grid_points=s.points, hw=s.hw, L_h_grid=_grid_lipschitz(design, s, K),
+        f_abs_sup=bounds.f_abs_sup, g_min=bounds.g_min, g_max=bounds.g_max, L_h_uncentred=bounds.L_h_uncentred,
         source=f"computed from the true f, g on a {s.points}^{design.n} grid of Omega (least squares W* in the "
-               "projection set)")
+               "projection set); plant constants by interval branch and bound")
 
 
 class _ByContent:

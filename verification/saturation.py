@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 
 from .assumptions import set_radius
+from .branch_bound import sup_norm_bound
 from .checks import Check, make_check
 from .filters import l1_gain
 from .optimize import maximize
@@ -126,14 +127,14 @@ def clip_inactive(design, asm) -> Check:
         f"on Omega x set", "(T18b)")
 
 
-def tube_sup(design, phases: int = 3601) -> float:
-    """sup over the reference tube of |f(x_d) - y_d^(n)|: dense phase grid + derivative margin (sampled).
+def tube_sup(design) -> float:
+    """Rigorous upper bound of sup over the reference tube of |f(x_d) - y_d^(n)| (interval branch and bound).
+
+    The reference is periodic in its phase: the supremum is over one period, phase in [0, 2 pi].
 
     Parameters
     ----------
     design : ncskit.design.Design
-    phases : int
-        Points of the phase grid over one period.
 
     Returns
     -------
@@ -143,16 +144,13 @@ def tube_sup(design, phases: int = 3601) -> float:
     --------
     >>> from ncskit.design import pendulum_design
     >>> round(tube_sup(pendulum_design()), 3)  # the pendulum's |f(x_d) - y_d''| along y_d = (pi/30) sin t
-    1.755
+    1.752
     """
     n = design.n
     ph = ca.SX.sym("ph")
     r = reference_at_phase(design, ph)
     expr = design.plant.f(ca.vertcat(*r[:n])) - r[n]
-    F = ca.Function("tube", [ph], [expr, ca.jacobian(expr, ph)]).map(phases)
-    grid = np.linspace(0, 2 * math.pi, phases)
-    v, dv = (np.abs(np.array(x)).ravel() for x in F(grid.reshape(1, -1)))
-    return float(v.max() + 2.0 * dv.max() * math.pi / (phases - 1))
+    return float(sup_norm_bound(ca.Function("tube", [ph], [expr]), [0.0], [2 * math.pi], ord=1, rtol=1e-9).bound)
 
 
 def saturation_bound(design, asm, tracking, prediction) -> SaturationBound:
