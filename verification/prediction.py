@@ -5,13 +5,16 @@ import itertools
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import cvxpy as cp
 import numpy as np
 
 from .checks import make_check
+from .definite import certainly_positive_definite, min_eig_lower
 from .sdp import max_eig, min_eig, solve
 
-__all__ = ["PredictionBound", "lemma2_prediction", "box_vertices", "lognorm_lmi", "lognorm_candidates", "prediction_bound"]
+__all__ = ["PredictionBound", "lemma2_prediction", "box_vertices", "lognorm_lmi", "lognorm_candidates",
+           "proven_lognorm", "prediction_bound"]
 
 
 @dataclass(frozen=True)
@@ -71,7 +74,7 @@ def box_vertices(lo, hi) -> np.ndarray:
     return np.array(list(itertools.product(*zip(lo, hi))))
 
 
-def lognorm_lmi(mats, nu):
+def lognorm_lmi(mats, nu, prove: bool = True):
     """(T13): find P with I <= P <= t I and J_i^T P + P J_i <= 2 nu P at every vertex; minimise t.
 
     Parameters
@@ -80,12 +83,15 @@ def lognorm_lmi(mats, nu):
         The vertex matrices J_i.
     nu : float
         The claimed logarithmic norm.
+    prove : bool
+        Prove the answer in interval arithmetic (``proven_lognorm``); False leaves that to the caller, which
+        then must call ``proven_lognorm`` on the answer it uses.
 
     Returns
     -------
     (P, nu_P) or None
-        P and the logarithmic norm it achieves by a numpy re-check (never smaller than ``nu``); None when
-        infeasible.
+        P and the logarithmic norm it achieves by a numpy re-check (never smaller than ``nu``), proven when
+        ``prove``; None when infeasible or not proven.
 
     Examples
     --------
@@ -108,10 +114,50 @@ def lognorm_lmi(mats, nu):
     ok = all(max_eig(J.T @ Pv + Pv @ J - 2 * nu * Pv) <= 1e-9 * max(1.0, abs(nu)) * max_eig(Pv) for J in mats)
     if not ok or min_eig(Pv) <= 0:
         return None
-    # numpy re-check with the exact nu_P the matrix achieves (never smaller than claimed)
+    # numpy re-check with the nu_P the matrix achieves (never smaller than claimed)
     Pi = np.linalg.inv(np.linalg.cholesky(Pv))
-    nu_true = max(max_eig(Pi @ (J.T @ Pv + Pv @ J) @ Pi.T) / 2 for J in mats)
-    return Pv, max(nu, nu_true)
+    nu_P = max(nu, max(max_eig(Pi @ (J.T @ Pv + Pv @ J) @ Pi.T) / 2 for J in mats))
+    if not prove:
+        return Pv, nu_P
+    nu_P = proven_lognorm(mats, Pv, nu_P)
+    return None if nu_P is None else (Pv, nu_P)
+
+
+def proven_lognorm(mats, P, nu) -> float | None:
+    """The smallest of nu, nu + a few rounding steps for which J_i^T P + P J_i < 2 nu P is proven at every vertex.
+
+    The proof is ``definite.certainly_positive_definite`` of 2 nu P - J_i^T P - P J_i (interval arithmetic);
+    the steps (relative 1e-12) cover a float answer that sits exactly on the boundary.
+
+    Parameters
+    ----------
+    mats : list of (n, n) ndarray
+    P : (n, n) ndarray
+    nu : float
+
+    Returns
+    -------
+    float or None
+        None when not proven within eight steps.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> J = np.diag([-1.0, -2.0])
+    >>> nu = proven_lognorm([J], np.eye(2), -1.0)   # exactly -1 is only semidefinite: one step above it
+    >>> bool(-1.0 < nu < -1.0 + 1e-11), proven_lognorm([J], np.eye(2), -1.1) is None
+    (True, True)
+    """
+    for _ in range(8):
+        if all(certainly_positive_definite(_lognorm_gap, [P, J, nu]) for J in mats):
+            return nu
+        nu += 1e-12 * max(abs(nu), 1.0)
+    return None
+
+
+def _lognorm_gap(P, J, nu):
+    """2 nu P - (J^T P + P J): positive definite exactly when J^T P + P J < 2 nu P (T13)."""
+    return 2 * nu * P - (ca.mtimes(J.T, P) + ca.mtimes(P, J))
 
 
 def lognorm_candidates(mats) -> tuple:
@@ -188,28 +234,31 @@ def prediction_bound(A_s, b, J_lo, J_hi, horizon, delta_bar, P_e, level) -> Pred
     True
     """
     mats = [A_s + np.outer(b, th) for th in box_vertices(J_lo, J_hi)]
-    best = None
+    Le = np.linalg.cholesky(P_e)
+    Li = np.linalg.inv(Le)
+
+    def bound_for(P, nu_c):
+        eP = math.sqrt(level * max_eig(Li @ P @ Li.T))
+        grow = math.exp(nu_c * horizon)
+        integ = (grow - 1) / nu_c if abs(nu_c) > 1e-12 else horizon
+        rP = grow * eP + math.sqrt(float(b @ P @ b)) * delta_bar * integ
+        m = min_eig_lower(P)  # proven: ||x|| <= ||x||_P / sqrt(m)
+        return (rP / math.sqrt(m) if m > 0 else math.inf), rP
+
     near, wide = lognorm_candidates(mats)
     # the wide tier is tried only when no nu near the spectral abscissa is feasible (a wide box of stable
     # vertices): a box with a common P there never needs its SDP solves
     for tier in (near, wide):
-        for nu in tier:
-            res = lognorm_lmi(mats, nu)
-            if res is None:
+        found = [res for res in (lognorm_lmi(mats, nu, prove=False) for nu in tier) if res is not None]
+        # the float-checked answers in order of their bound; the first one proven in interval arithmetic is kept
+        for P, nu_c in sorted(found, key=lambda res: bound_for(*res)[0]):
+            nu_p = proven_lognorm(mats, P, nu_c)
+            if nu_p is None:
                 continue
-            P, nu_c = res
-            Le = np.linalg.cholesky(P_e)
-            Li = np.linalg.inv(Le)
-            eP = math.sqrt(level * max_eig(Li @ P @ Li.T))
-            grow = math.exp(nu_c * horizon)
-            integ = (grow - 1) / nu_c if abs(nu_c) > 1e-12 else horizon
-            rP = grow * eP + math.sqrt(float(b @ P @ b)) * delta_bar * integ
-            r = rP / math.sqrt(min_eig(P))
-            if best is None or r < best.r_p:
-                best = PredictionBound(r_p=r, r_pP=rP, P=P, nu=nu_c)
-        if best is not None:
-            break
-    return best
+            r, rP = bound_for(P, nu_p)
+            if math.isfinite(r):
+                return PredictionBound(r_p=r, r_pP=rP, P=P, nu=nu_p)
+    return None
 
 
 def lemma2_prediction(design, asm, observer) -> tuple:
