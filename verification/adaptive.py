@@ -4,12 +4,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import cvxpy as cp
 import numpy as np
 
 from .assumptions import set_radius
 from .checks import make_check
-from .sdp import max_eig, min_eig, solve
+from .definite import certainly_positive_definite, proven_positive_definite
+from .sdp import max_eig, solve
 
 __all__ = ["AdaptiveBound", "theorem1b_adaptive", "adaptive_lmi"]
 
@@ -80,12 +82,21 @@ def adaptive_lmi(A_o, b0, c, alpha):
     if np.linalg.norm(Pv @ b0 - c) > 1e-7:
         return math.inf, None
     nv = float(nu.value)
+    if not proven_positive_definite(Pv):
+        return math.inf, None
     for _ in range(80):
         Mv = np.block([[A_o.T @ Pv + Pv @ A_o + alpha * Pv, Pv @ bb], [bb.T @ Pv, -np.array([[nv]])]])
-        if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
+        # a float test first, then the proof in interval arithmetic (minus the matrix positive definite)
+        if max_eig(Mv) < 0 and certainly_positive_definite(_t10_negated, [A_o, bb, alpha, Pv, nv]):
             return nv, Pv
         nv = nv * (1 + 1e-4) + 1e-12
     return math.inf, None
+
+
+def _t10_negated(A_o, bb, alpha, P, nu):
+    """Minus the (T10) matrix as a CasADi expression: positive definite exactly when (T10) holds strictly."""
+    Pb = ca.mtimes(P, bb)
+    return -ca.blockcat([[ca.mtimes(A_o.T, P) + ca.mtimes(P, A_o) + alpha * P, Pb], [Pb.T, -nu]])
 
 
 def theorem1b_adaptive(design, asm, observer, filt) -> tuple:

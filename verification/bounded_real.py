@@ -10,10 +10,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import cvxpy as cp
 import numpy as np
 
 from .checks import make_check
+from .definite import certainly_positive_definite, proven_positive_definite
 from .prediction import box_vertices
 from .sdp import max_eig, min_eig, solve
 
@@ -223,25 +225,42 @@ def _t8_lmi(A_K, b, L_h, a):
     return mv, Pv, tv
 
 
+def _t8_negated(A_K, bb, L_h, a, P, tau, mu):
+    """Minus the (T8) matrix as a CasADi expression: positive definite exactly when (T8) holds strictly."""
+    n = A_K.size1()
+    z = ca.SX.zeros(1, 1)
+    top = ca.mtimes(A_K.T, P) + ca.mtimes(P, A_K) + 2 * a * P + tau * L_h ** 2 * ca.SX.eye(n)
+    Pb = ca.mtimes(P, bb)
+    return -ca.blockcat([[top, Pb, Pb], [Pb.T, -tau, z], [Pb.T, z, -mu]])
+
+
 def _recheck_t8(A_K, bb, L_h, a, Pv, tv, mv):
-    """Re-check (T8) for the solver's P with numpy eigenvalues; where rounding leaves it slightly
-    indefinite, raise mu and tau (the conservative direction: a larger radius) up to 80 times.
+    """Prove (T8) for the solver's P in interval arithmetic (``definite.certainly_positive_definite`` of minus
+    the matrix, and of P); where rounding leaves it unproven, raise mu and tau (the conservative direction: a
+    larger radius) up to 80 times.
 
     Returns (tau, mu) that pass, or None.
     """
-    n = A_K.shape[0]
-    z = np.zeros((1, 1))
+    if not proven_positive_definite(Pv):
+        return None
     for _ in range(80):
-        Mv = np.block([
-            [A_K.T @ Pv + Pv @ A_K + 2 * a * Pv + tv * L_h**2 * np.eye(n), Pv @ bb, Pv @ bb],
-            [bb.T @ Pv, -np.array([[tv]]), z],
-            [bb.T @ Pv, z, -np.array([[mv]])],
-        ])
-        if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
+        if max_eig(_t8_value(A_K, bb, L_h, a, Pv, tv, mv)) < 0 and \
+                certainly_positive_definite(_t8_negated, [A_K, bb, L_h, a, Pv, tv, mv]):
             return tv, mv
         mv = mv * (1 + 1e-4) + 1e-12
         tv = tv * (1 + 1e-6) + 1e-12
     return None
+
+
+def _t8_value(A_K, bb, L_h, a, Pv, tv, mv):
+    """The (T8) matrix in floating point (a cheap first test before the proof)."""
+    n = A_K.shape[0]
+    z = np.zeros((1, 1))
+    return np.block([
+        [A_K.T @ Pv + Pv @ A_K + 2 * a * Pv + tv * L_h**2 * np.eye(n), Pv @ bb, Pv @ bb],
+        [bb.T @ Pv, -np.array([[tv]]), z],
+        [bb.T @ Pv, z, -np.array([[mv]])],
+    ])
 
 
 def _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0):

@@ -27,7 +27,7 @@ import numpy as np
 
 from .interval import IntervalFunction
 
-__all__ = ["certainly_positive_definite", "gershgorin_lower", "min_eig_lower"]
+__all__ = ["certainly_positive_definite", "gershgorin_lower", "min_eig_lower", "proven_positive_definite"]
 
 
 def gershgorin_lower(lo: np.ndarray, hi: np.ndarray) -> float:
@@ -123,6 +123,30 @@ def _size(build: Callable, shapes: tuple) -> int:
     if N.size1() != N.size2():
         raise ValueError(f"build: returns a {N.size1()}x{N.size2()} matrix; it must be square")
     return N.size1()
+
+
+def _identity(M):
+    return M
+
+
+def proven_positive_definite(M) -> bool:
+    """Whether the symmetric float matrix M is positive definite, proven (``certainly_positive_definite``).
+
+    Parameters
+    ----------
+    M : (n, n) array_like
+        Symmetric (the upper and lower triangles are both used as given).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> proven_positive_definite(np.diag([1.0, 1e-300])), proven_positive_definite(np.diag([1.0, 0.0]))
+    (True, False)
+    """
+    return certainly_positive_definite(_identity, [np.asarray(M, float)])
 
 
 def _shifted(P, m):
