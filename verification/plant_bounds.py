@@ -36,7 +36,7 @@ def gaussian_third_sup() -> float:
     """An upper bound of sup_z |z^3 - 3 z| e^{-z^2/2}, the third derivative of the unit Gaussian.
 
     The derivative of (z^3 - 3z) e^{-z^2/2} is -(z^4 - 6 z^2 + 3) e^{-z^2/2}, zero at z^2 = 3 -+ sqrt 6. At
-    z^2 = 3 - sqrt 6 the value is sqrt(3 - sqrt 6) sqrt 6 e^{-(3 - sqrt 6)/2} = 1.3801194...; at z^2 = 3 + sqrt 6 it
+    z^2 = 3 - sqrt 6 the value is sqrt(3 - sqrt 6) sqrt 6 e^{-(3 - sqrt 6)/2} = 1.38011905...; at z^2 = 3 + sqrt 6 it
     is 0.3749...; at infinity 0. The closed form is evaluated in double and rounded up by a relative 1e-12, far
     more than its rounding error.
 
@@ -46,8 +46,8 @@ def gaussian_third_sup() -> float:
 
     Examples
     --------
-    >>> round(gaussian_third_sup(), 7)
-    1.3801194
+    >>> round(gaussian_third_sup(), 9)
+    1.380119046
     """
     z2 = 3.0 - math.sqrt(6.0)
     return math.sqrt(z2) * math.sqrt(6.0) * math.exp(-z2 / 2.0) * (1.0 + 1e-12)
