@@ -10,10 +10,10 @@ import numpy as np
 
 from .assumptions import set_radius
 from .checks import make_check
-from .definite import certainly_positive_definite, proven_positive_definite
+from .definite import certainly_positive_definite, min_eig_lower, proven_positive_definite
 from .sdp import max_eig, solve
 
-__all__ = ["AdaptiveBound", "theorem1b_adaptive", "adaptive_lmi"]
+__all__ = ["AdaptiveBound", "theorem1b_adaptive", "adaptive_lmi", "equality_residual_decay"]
 
 
 @dataclass(frozen=True)
@@ -30,6 +30,8 @@ class AdaptiveBound:
         The decay rate alpha = min(sigma gamma, 1.9 decay(A_o)) of V_b.
     nu_b : float
         The (T10) multiplier nu (inf when infeasible).
+    alpha_eff : float
+        The decay left after the residual of P b0 = c (``equality_residual_decay``); the radii use it.
 
     Examples
     --------
@@ -42,6 +44,7 @@ class AdaptiveBound:
     adaptive_weights: float
     alpha_b: float
     nu_b: float
+    alpha_eff: float = math.nan
 
 
 def adaptive_lmi(A_o, b0, c, alpha):
@@ -99,6 +102,48 @@ def _t10_negated(A_o, bb, alpha, P, nu):
     return -ca.blockcat([[ca.mtimes(A_o.T, P) + ca.mtimes(P, A_o) + alpha * P, Pb], [Pb.T, -nu]])
 
 
+def equality_residual_decay(P, b0, c, psi_f_sup, alpha, sigma, gamma) -> float:
+    """The decay rate of V_b left when P b0 = c holds only up to its floating-point residual r = P b0 - c.
+
+    The cross term 2 (r^T e_b) W~^T psi_f is at most ||r|| psi_f_sup (eps ||e_b||^2 + ||W~||^2 / eps) for any
+    eps > 0, so V_b decays at min(alpha - ||r|| psi_f_sup eps / lambda_min(P), (sigma - ||r|| psi_f_sup / eps)
+    gamma), with eps^2 = lambda_min(P) alpha / sigma (equal relative losses). ||r|| is bounded above rigorously:
+    the float residual plus (n + 2) u (|P| |b0| + |c|) (the error bound of a float matrix-vector product and a
+    subtraction, u the unit roundoff), doubled; lambda_min(P) from below (``definite.min_eig_lower``).
+
+    Parameters
+    ----------
+    P : (n, n) ndarray
+    b0, c : (n,) ndarray
+    psi_f_sup : float
+        sup ||psi_f||.
+    alpha, sigma, gamma : float
+        The (T10) decay, the leakage and the adaptation gain.
+
+    Returns
+    -------
+    float
+        The decay left (below alpha by a relative amount of the order of the residual); -inf when P is not proven
+        positive definite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = equality_residual_decay(np.eye(2), np.array([1.0, 0.0]), np.array([1.0, 0.0]), 10.0, 2.0, 0.01, 200.0)
+    >>> bool(2.0 - 1e-12 < a <= 2.0)
+    True
+    """
+    n = len(c)
+    u = np.finfo(float).eps / 2
+    lam = min_eig_lower(P)
+    if lam <= 0:
+        return -math.inf
+    r = float(np.linalg.norm(P @ b0 - c)) + (n + 2) * u * float(np.linalg.norm(np.abs(P) @ np.abs(b0) + np.abs(c)))
+    r *= 2.0
+    eps = math.sqrt(lam * alpha / sigma)
+    return float(min(alpha - r * psi_f_sup * eps / lam, (sigma - r * psi_f_sup / eps) * gamma))
+
+
 def theorem1b_adaptive(design, asm, observer, filt) -> tuple:
     """Theorem 1 (b) for Gamma = gamma I: the quadratic form (T10), the learning-rate small gain (T11) and the
     adaptive radii.
@@ -140,7 +185,7 @@ def theorem1b_adaptive(design, asm, observer, filt) -> tuple:
     nu, P = adaptive_lmi(g.A_o, g.b0, g.c, alpha) if alpha > 0 else (math.inf, None)
     checks.append(make_check(
         "adaptive_lmi", nu, math.inf, "<",
-        f"quadratic form (T10) negative semidefinite with P b0 = c: nu = {nu:.4g} (numpy re-checked)"
+        f"quadratic form (T10) negative definite with P b0 = c: nu = {nu:.4g} (proven in interval arithmetic)"
         if P is not None else "quadratic form (T10) infeasible", "(T10)", extra_ok=P is not None))
     psi_sup = asm.psi_sup
     psi_f = filt.N1 * psi_sup
@@ -150,9 +195,12 @@ def theorem1b_adaptive(design, asm, observer, filt) -> tuple:
     eta0 = filt.C1 * zeta * gamma * sigma * rho_set
     r_e = observer.r_e if observer else math.inf
     Delta_f = filt.N1 * (asm.L_h_uncentred * r_e + asm.eps_bar + asm.b_d)    # (T12)
-    if P is not None:
+    # the solver's P satisfies P b0 = c only to rounding: the cross term 2 (r^T e_b) W~^T psi_f, r = P b0 - c,
+    # costs decay (equality_residual_decay), and every formula below uses the decay that is left
+    alpha_eff = equality_residual_decay(P, g.b0, g.c, psi_f, alpha, sigma, gamma) if P is not None else -math.inf
+    if P is not None and alpha_eff > 0:
         cPc = float(g.c @ np.linalg.solve(P, g.c))
-        G = math.sqrt(cPc * nu / alpha)
+        G = math.sqrt(cPc * nu / alpha_eff)
         loop = G * kappa
     else:
         cPc, G, loop = math.inf, math.inf, math.inf
@@ -161,10 +209,11 @@ def theorem1b_adaptive(design, asm, observer, filt) -> tuple:
         f"small gain of the swap-term loop sqrt(c^T P^-1 c nu/alpha) * C1 Z1 gamma psi_f_sup psi_sup = {loop:.4g}",
         "(T11)", data={"kappa": kappa, "G": G}))
     if loop < 1 and P is not None:
-        Y = (G * (eta0 + Delta_f) + math.sqrt(cPc * sigma / alpha) * asm.rho_star) / (1 - loop)
+        Y = (G * (eta0 + Delta_f) + math.sqrt(cPc * sigma / alpha_eff) * asm.rho_star) / (1 - loop)
         w_bar = kappa * Y + eta0 + Delta_f
-        Vb = (nu * w_bar**2 + sigma * asm.rho_star**2) / alpha
+        Vb = (nu * w_bar**2 + sigma * asm.rho_star**2) / alpha_eff
         W_rad = math.sqrt(gamma * Vb)
     else:
         Y, W_rad = math.inf, math.inf
-    return checks, AdaptiveBound(adaptive_output=Y, adaptive_weights=W_rad, alpha_b=alpha, nu_b=nu)
+    return checks, AdaptiveBound(adaptive_output=Y, adaptive_weights=W_rad, alpha_b=alpha, nu_b=nu,
+                                 alpha_eff=alpha_eff)

@@ -120,3 +120,14 @@ def test_definiteness_proofs_reject_what_is_not_definite():
     nu_I = float(np.linalg.eigvalsh(0.5 * (J + J.T))[-1])
     assert proven_lognorm([J], P, nu_I) is not None
     assert proven_lognorm([J], P, nu_I - 1e-6) is None  # below what P = I achieves: rejected
+
+
+def test_equality_residual_costs_decay():
+    from ncskit.verification.adaptive import equality_residual_decay
+    b0 = np.array([1.0, 0.5])
+    c = np.array([1.0, 0.0])
+    P = np.array([[1.0, 0.0], [0.0, 2.0]])  # P b0 = (1, 1): residual 1
+    exact = np.array([[1.0, 0.0], [0.0, 0.0]]) + np.diag([0.0, 1e-3])  # P b0 = (1, 5e-4): residual 5e-4
+    assert equality_residual_decay(P, b0, c, 10.0, 2.0, 0.01, 200.0) < 0  # no decay left: the radii become inf
+    a = equality_residual_decay(exact, b0, c, 10.0, 2.0, 0.01, 200.0)
+    assert a < 2.0
