@@ -10,6 +10,7 @@ import math
 
 import casadi as ca
 
+from .plant import require_params
 from .plant_registry import register_plant
 
 __all__ = ["pendulum_design", "pendulum_fast_design", "van_der_pol_design", "third_order_design", "BENCHMARK_DESIGNS"]
@@ -17,6 +18,7 @@ __all__ = ["pendulum_design", "pendulum_fast_design", "van_der_pol_design", "thi
 
 @register_plant("pendulum", defaults={"g_a": 9.8, "m_c": 1.0, "m": 0.1, "l": 0.5, "g_d": 1.5, "g0": 1.15})
 def _pendulum(p: dict) -> dict:
+    require_params(p, positive=("g_a", "m_c", "l", "g_d", "g0"), nonneg=("m",))
     ga, mc, m, l = p["g_a"], p["m_c"], p["m"], p["l"]
 
     def S(x):
@@ -33,6 +35,7 @@ def _pendulum(p: dict) -> dict:
 
 @register_plant("van_der_pol", defaults={"mu": 1.0, "beta": 0.3, "g_d": 1.35, "g0": 1.0})
 def _van_der_pol(p: dict) -> dict:
+    require_params(p, positive=("g_d", "g0"))
     mu, beta = p["mu"], p["beta"]
 
     def f(x):
@@ -46,6 +49,7 @@ def _van_der_pol(p: dict) -> dict:
 
 @register_plant("third_order", defaults={"a": 1.0, "b": 0.5, "c": 0.3, "g_d": 2.6, "g0": 1.4})
 def _third_order(p: dict) -> dict:
+    require_params(p, positive=("g_d", "g0"))
     a, b, c = p["a"], p["b"], p["c"]
 
     def f(x):

@@ -13,6 +13,7 @@ import tomli_w
 
 from .basis import RBFBasis
 from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
+from .input_file import read_input_text
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
 from .plant import Plant
@@ -296,7 +297,9 @@ class Design:
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"design file: not valid TOML ({exc})") from None
+            raise ValueError(f"{source}: not valid TOML ({exc})") from None
+        except RecursionError:
+            raise ValueError(f"{source}: not valid TOML (values nested too deeply)") from None
         data.setdefault("format", DESIGN_FORMAT)
         return cls.from_dict(data, source)
 
@@ -323,10 +326,7 @@ def load_design(path) -> Design:
     >>> load_design(save_design(pendulum_design(), path)) == pendulum_design()
     True
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"design file {str(path)!r}: no such file")
-    return Design.from_toml(path.read_text(), str(path))
+    return Design.from_toml(read_input_text(path, "design file"), str(path))
 
 
 def save_design(design: Design, path, overwrite: bool = False) -> Path:

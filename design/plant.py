@@ -9,9 +9,43 @@ import numpy as np
 
 from .polynomials import require_finite
 
-__all__ = ["Plant", "Box"]
+__all__ = ["Plant", "Box", "require_params"]
 
 SXFun = Callable[[ca.SX], ca.SX]
+
+
+def require_params(params: dict, positive=(), nonneg=()) -> dict:
+    """``params`` when the named physical parameters have their signs; ``ValueError`` naming the first that has not.
+
+    A plant builder calls it first, so that a length of 0 or a negative mass is refused by name instead of
+    producing a division by zero in f or g.
+
+    Parameters
+    ----------
+    params : dict
+        The plant's parameters (name -> number).
+    positive, nonneg : sequence of str
+        Names that must be > 0, and >= 0.
+
+    Returns
+    -------
+    dict
+        ``params``.
+
+    Examples
+    --------
+    >>> require_params({"l": 0.0}, positive=("l",))
+    Traceback (most recent call last):
+    ...
+    ValueError: plant.params.l = 0.0: must be > 0 (a physical length, mass or gain)
+    """
+    for names, ok, need in ((positive, lambda v: v > 0, "> 0"), (nonneg, lambda v: v >= 0, ">= 0")):
+        for name in names:
+            value = require_finite(f"plant.params.{name}", params[name])
+            if not ok(float(value)):
+                raise ValueError(f"plant.params.{name} = {params[name]!r}: must be {need} (a physical length, mass "
+                                 "or gain)")
+    return params
 
 
 @dataclass(frozen=True)
@@ -158,6 +192,18 @@ class Plant:
             raise ValueError(f"plant.omega has dimension {self.omega.dim}, plant order is {self.n}")
         for pname, value in self.params.items():
             require_finite(f"plant.params.{pname}", value)
+        self._require_finite_on_omega()
+
+    def _require_finite_on_omega(self):
+        """f, g and g_d finite at the corners and the centre of Omega (parameters that divide by zero fail here)."""
+        points = np.vstack([self.omega.grid(2), self.omega.center[None, :]])
+        x = self.symbols()
+        fun = ca.Function("fgd", [x], [self.f(x), self.g(x), self.g_d(x)])
+        for point in points:
+            for name, value in zip(("f", "g", "g_d"), fun(point)):
+                if not np.isfinite(float(value)):
+                    raise ValueError(f"plant {self.name!r}: {name}(x) = {float(value)} at x = {point.tolist()} "
+                                     f"(plant.params = {self.params}): the parameters make the model singular")
 
     # symbolic pieces -----------------------------------------------------------------------------
     def symbols(self) -> ca.SX:

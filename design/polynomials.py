@@ -36,10 +36,19 @@ def require_finite(name: str, value) -> np.ndarray:
     >>> require_finite("timing.h", [0.001]).tolist()
     [0.001]
     """
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        raise ValueError(f"{name} = {_shown(value)}: must be a number or a list of numbers") from None
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} = {np.asarray(value).tolist()!r}: must be finite (no NaN or inf)")
     return arr
+
+
+def _shown(value, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters (a message stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def poly_from_roots(roots) -> np.ndarray:

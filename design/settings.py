@@ -6,7 +6,7 @@ value and the reason. Cross-part checks (dimensions, T = m h, ...) live in ``Des
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
 
@@ -46,7 +46,11 @@ def _tuple(name: str, value, length: int | None = None) -> tuple[float, ...]:
 def _scalar(name: str, value, *, positive: bool = False, nonneg: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ValueError(f"{name} = {value!r}: must be a number")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        raise ValueError(f"{name} = a number of {len(str(value))} digits: too large (must be a finite float)") \
+            from None
     if not math.isfinite(v):
         raise ValueError(f"{name} = {value!r}: must be finite (no NaN or inf)")
     if positive and v <= 0:
@@ -105,6 +109,11 @@ class _Settings:
         if unknown:
             raise ValueError(f"[{cls.section}] unknown key(s) {sorted(unknown)!r}; known: {sorted(known)!r}"
                              + renamed_hint(sorted(unknown), cls.section))
+        missing = [f.name for f in fields(cls) if f.name not in data and f.default is MISSING
+                   and f.default_factory is MISSING]
+        if missing:
+            raise ValueError(f"[{cls.section}] missing key(s) {missing!r}: "
+                             + ", ".join(f"{cls.section}.{name}" for name in missing) + " must be given")
         return cls(**data)
 
 
@@ -150,6 +159,8 @@ class PlantSettings(_Settings):
             raise ValueError(f"plant.omega = [{list(lo)}, {list(hi)}]: empty region (need lo < hi in every coordinate)")
         object.__setattr__(self, "omega_lo", lo)
         object.__setattr__(self, "omega_hi", hi)
+        if not isinstance(self.params, dict):
+            raise ValueError(f"plant.params = {self.params!r}: must be a table of name = number")
         object.__setattr__(self, "params", {k: _scalar(f"plant.params.{k}", v) for k, v in dict(self.params).items()})
 
 
@@ -181,7 +192,7 @@ class TimingSettings(_Settings):
         h = _scalar("timing.h", self.h, positive=True)
         T = _scalar("timing.T", self.T, nonneg=True)
         ratio = T / h
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or (T > 0 and round(ratio) < 1):
             raise ValueError(f"timing.T = {T!r}: not an integer multiple of h = {h!r} (T/h = {ratio:.12g})")
         object.__setattr__(self, "h", h)
         object.__setattr__(self, "T", T)
