@@ -13,8 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ncskit.design.budget import check_simulation
 from ncskit.design.closed_loop import controller_layout, initial_loop_state, loop_layout, loop_rollout
 from ncskit.design.layout import diag_layout
+from ncskit.design.polynomials import require_finite
 
 __all__ = ["Trajectory", "simulate", "simulate_scenario", "tracking_metrics", "BACKENDS"]
 
@@ -188,6 +190,10 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     t_final = design.scenario.t_final if t_final is None else float(t_final)
     if not np.isfinite(t_final) or t_final <= 0:
         raise ValueError(f"t_final = {t_final!r}: must be a positive finite time")
+    check_simulation(design, t_final, 2 if return_states else 1)  # before building or allocating anything
+    for name, value in (("x0", x0), ("xhat0", xhat0)):
+        if value is not None:
+            require_finite(name, value)
     t = design.timing.sample_times(t_final)
     N = t.size
     reference = design.reference if reference is None else reference

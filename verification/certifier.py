@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from ncskit.design.budget import check_code
 from ncskit.design.closed_loop import controller_layout
 
 from .adaptive import AdaptiveBound, theorem1b_adaptive
@@ -99,8 +100,27 @@ def certify(design, assumptions: Assumptions | None = None, starts: int = 10) ->
     """
     from threadpoolctl import threadpool_limits
 
+    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
+        raise ValueError(f"starts = {starts!r}: need an integer >= 1 IPOPT start per counterexample search")
+    check_code(design)
     with threadpool_limits(limits=1, user_api="blas"):
-        return _certify(design, assumptions, starts)
+        try:
+            return _certify(design, assumptions, starts)
+        except (OverflowError, FloatingPointError) as exc:
+            raise ValueError(f"certify: numerical overflow ({exc}) in a bound of the design; its largest "
+                             f"settings: {_largest_settings(design)}") from None
+
+
+def _largest_settings(design, count: int = 3) -> str:
+    """The ``count`` settings of largest magnitude, as ``name = value`` (what an overflow comes from)."""
+    found = []
+    for section, table in design.to_dict().items():
+        for key, value in table.items() if isinstance(table, dict) else ():
+            values = value if isinstance(value, list) else [value]
+            numbers = [abs(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+            if numbers and key != "prior":
+                found.append((max(numbers), f"{section}.{key} = {value if len(values) == 1 else max(numbers)}"))
+    return ", ".join(text for _, text in sorted(found, reverse=True)[:count])
 
 
 def _certify(design, assumptions: Assumptions | None, starts: int) -> Certificate:

@@ -1,0 +1,442 @@
+"""Size estimates checked before any allocation or code generation: memory and time budgets.
+
+A design or a request can ask for far more than a machine holds: ``timing.rk4_substeps = 1e9``
+unrolls a billion RK4 stages into the controller's expression graph, ``h = 1e-9`` makes the delay
+line 10^8 samples long, ``basis.points = [1000, 1000]`` a million basis functions, ``--mc 10^9``
+a billion runs. Each of these is estimated here from the settings alone (no graph is built) and
+refused with one ``ValueError`` line naming the parameter, the estimate and the budget, before any
+work starts.
+
+The estimates are deliberately on the large side (measured on the pendulum: about 0.25 ms and well
+under 1 kB per expression node to build, generate and compile, 8 bytes per stored number); they
+only need the right order of magnitude. The budget is ``DEFAULT_MAX_MEMORY`` bytes and
+``DEFAULT_MAX_SECONDS`` seconds, or what ``memory_budget`` sets (the command line's
+``--max-memory`` and ``--max-time``).
+"""
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import math
+import re
+from dataclasses import dataclass
+
+__all__ = ["Budget", "SizeEstimate", "DEFAULT_MAX_MEMORY", "DEFAULT_MAX_SECONDS", "DEFAULT_MAX_MEMORY_TEXT",
+           "current_budget", "memory_budget", "parse_size", "design_size", "code_estimate",
+           "simulation_estimate", "monte_carlo_estimate", "check_estimate", "check_code", "check_simulation",
+           "check_monte_carlo"]
+
+DEFAULT_MAX_MEMORY = 2**30
+"""Default memory budget: 1 GiB."""
+
+DEFAULT_MAX_MEMORY_TEXT = "1G"
+"""``DEFAULT_MAX_MEMORY`` as the command line writes it."""
+
+DEFAULT_MAX_SECONDS = 3600.0
+"""Default time budget of one piece of planned work: one hour."""
+
+BYTES_PER_NODE = 1024
+"""Memory per expression node while the graph is built, generated as C and compiled (an upper estimate)."""
+
+SECONDS_PER_NODE = 3e-4
+"""Time per expression node to build it and generate its C (measured 0.17-0.26 ms on the pendulum)."""
+
+SECONDS_PER_SAMPLE_STATE = 2e-9
+"""Time per sample and per loop-state entry of a compiled run (1.3 us per sample of the pendulum's 344)."""
+
+COPIES_PER_SIMULATION = 6
+"""Runs a ``ncskit simulate`` holds at once (the design's predictor, the baselines and the ideal loop)."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much memory and time planned work may take.
+
+    Parameters
+    ----------
+    max_memory : int
+        Bytes.
+    max_seconds : float
+        Seconds.
+
+    Examples
+    --------
+    >>> Budget().max_memory == DEFAULT_MAX_MEMORY
+    True
+    """
+
+    max_memory: int = DEFAULT_MAX_MEMORY
+    max_seconds: float = DEFAULT_MAX_SECONDS
+
+
+@dataclass(frozen=True)
+class SizeEstimate:
+    """The estimated cost of one piece of work.
+
+    Parameters
+    ----------
+    what : str
+        The work ("the controller's code", "the simulation", ...).
+    memory : float
+        Bytes.
+    seconds : float
+        Seconds.
+    cause : str
+        The settings that make it this large, as ``name = value`` (for the message).
+
+    Examples
+    --------
+    >>> SizeEstimate("the simulation", 8e9, 10.0, "--t-final = 600").memory > DEFAULT_MAX_MEMORY
+    True
+    """
+
+    what: str
+    memory: float
+    seconds: float
+    cause: str
+
+
+_BUDGET: contextvars.ContextVar[Budget] = contextvars.ContextVar("ncskit_budget", default=Budget())
+
+
+def current_budget() -> Budget:
+    """The budget in force (``memory_budget`` changes it).
+
+    Returns
+    -------
+    Budget
+
+    Examples
+    --------
+    >>> current_budget().max_seconds
+    3600.0
+    """
+    return _BUDGET.get()
+
+
+@contextlib.contextmanager
+def memory_budget(max_memory: int | None = None, max_seconds: float | None = None):
+    """Run a block with another budget (``None`` keeps the current value).
+
+    Parameters
+    ----------
+    max_memory : int, optional
+        Bytes.
+    max_seconds : float, optional
+        Seconds.
+
+    Yields
+    ------
+    Budget
+        The budget in force inside the block.
+
+    Examples
+    --------
+    >>> with memory_budget(8 * 2**30):
+    ...     current_budget().max_memory // 2**30
+    8
+    """
+    old = _BUDGET.get()
+    for name, value in (("max_memory", max_memory), ("max_seconds", max_seconds)):
+        if value is not None and (not math.isfinite(value) or value <= 0):
+            raise ValueError(f"{name} = {value!r}: the budget must be a finite number > 0")
+    token = _BUDGET.set(Budget(int(max_memory) if max_memory is not None else old.max_memory,
+                               float(max_seconds) if max_seconds is not None else old.max_seconds))
+    try:
+        yield _BUDGET.get()
+    finally:
+        _BUDGET.reset(token)
+
+
+_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+
+
+def parse_size(text: str, name: str = "size") -> int:
+    """Bytes of a size such as ``"512M"``, ``"4G"`` or ``"1000000"``.
+
+    Parameters
+    ----------
+    text : str
+    name : str
+        The option, for the message.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> parse_size("4G")
+    4294967296
+    """
+    m = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?)\s*([KMGT]?)i?B?\s*", str(text), re.IGNORECASE)
+    if not m:
+        raise ValueError(f"{name} {text!r}: need a size such as 512M, 4G or a number of bytes")
+    value = float(m.group(1)) * _UNITS[m.group(2).upper()]
+    if not math.isfinite(value) or value < 2**20:
+        raise ValueError(f"{name} {text!r}: need at least 1M")
+    return int(value)
+
+
+def _text(nbytes: float) -> str:
+    for unit, size in (("TB", 2**40), ("GB", 2**30), ("MB", 2**20), ("kB", 2**10)):
+        if nbytes >= size:
+            return f"{nbytes / size:.3g} {unit}"
+    return f"{nbytes:.0f} B"
+
+
+def _seconds(s: float) -> str:
+    return f"{s:.3g} s" if s < 3600 else f"{s / 3600:.3g} h"
+
+
+@dataclass(frozen=True)
+class DesignSize:
+    """The sizes a design's settings imply, computed without building anything.
+
+    Parameters
+    ----------
+    n : int
+        Plant order.
+    m : int
+        One-way delay in samples, T / h.
+    basis : int
+        RBF functions l (product of ``basis.points``).
+    weights : int
+        Regressor size p.
+    state : int
+        Loop-state entries (plant, controller, both delay lines), about 2n + n p + 4m.
+    nodes : float
+        Estimated expression nodes of the loop step.
+
+    Examples
+    --------
+    >>> DesignSize(2, 50, 35, 70, 344, 8000.0).state
+    344
+    """
+
+    n: int
+    m: int
+    basis: int
+    weights: int
+    state: int
+    nodes: float
+
+
+def design_size(design) -> DesignSize:
+    """The sizes of ``design`` (from the settings alone).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    DesignSize
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> s = design_size(pendulum_design())
+    >>> s.m, s.basis, s.weights
+    (50, 35, 70)
+    """
+    n = design.n
+    m = design.timing.m
+    basis = math.prod(int(p) for p in design.basis_settings.points)
+    weights = basis if design.adaptation.learn == "f_only" else 2 * basis
+    state = 2 * n + n * weights + 4 * m
+    substeps = design.timing.rk4_substeps
+    blocks = design.predictor.blocks
+    # each RK4 stage of the observer and of every rollout block evaluates the basis (about 12 nodes
+    # per function and coordinate); the delay lines add a few nodes per sample; the observer n p
+    nodes = 2000.0 + 12.0 * substeps * (blocks + 1) * basis * n + 8.0 * m + 4.0 * n * weights
+    return DesignSize(n, m, basis, weights, state, nodes)
+
+
+def _cause(design) -> str:
+    return (f"timing.rk4_substeps = {design.timing.rk4_substeps}, T/h = {design.timing.m} samples, "
+            f"basis.points = {list(design.basis_settings.points)}, predictor.blocks = {design.predictor.blocks}")
+
+
+def code_estimate(design) -> SizeEstimate:
+    """The cost of building the loop step's expression graph and generating (and compiling) its C.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> code_estimate(pendulum_design()).memory < 2**24
+    True
+    """
+    size = design_size(design)
+    return SizeEstimate("the controller's expression graph and its C code", size.nodes * BYTES_PER_NODE,
+                        size.nodes * SECONDS_PER_NODE, _cause(design))
+
+
+def simulation_estimate(design, t_final: float, runs: int = 1) -> SizeEstimate:
+    """The cost of holding ``runs`` simulated trajectories of ``t_final`` seconds.
+
+    Parameters
+    ----------
+    design : Design
+    t_final : float
+        Horizon in seconds.
+    runs : int
+        Trajectories held at once.
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> simulation_estimate(pendulum_design(), 20.0).memory < 2**30
+    True
+    """
+    size = design_size(design)
+    samples = float(t_final) / design.timing.h
+    per_sample = size.state + 6 * size.n + 10  # the states, the diagnostics and the saved fields
+    return SizeEstimate("the simulation", runs * samples * per_sample * 8.0,
+                        runs * samples * size.state * SECONDS_PER_SAMPLE_STATE,
+                        f"t_final = {t_final:g} s at timing.h = {design.timing.h:g} s: {samples:.4g} samples of "
+                        f"{size.state} state entries, {runs} run(s)")
+
+
+def monte_carlo_estimate(design, runs: int, t_final: float, threads: int = 1) -> SizeEstimate:
+    """The cost of a Monte Carlo of ``runs`` trajectories of ``t_final`` seconds.
+
+    Parameters
+    ----------
+    design : Design
+    runs : int
+    t_final : float
+    threads : int
+        Runs in parallel (each holds one loop state and its work space).
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> monte_carlo_estimate(pendulum_design(), 1000, 20.0).seconds < 3600
+    True
+    """
+    size = design_size(design)
+    samples = float(t_final) / design.timing.h
+    per_run = samples * (4 * size.n + 8) * 8.0  # the errors and diagnostics kept of every run
+    return SizeEstimate("the Monte Carlo", runs * per_run + threads * size.state * 8.0 * 1000,
+                        runs * samples * size.state * SECONDS_PER_SAMPLE_STATE / max(1, threads),
+                        f"--mc {runs} runs of {samples:.4g} samples")
+
+
+def check_estimate(estimate: SizeEstimate, budget: Budget | None = None) -> SizeEstimate:
+    """``estimate`` when it fits the budget, else ``ValueError`` naming its cause, the estimate and the budget.
+
+    Parameters
+    ----------
+    estimate : SizeEstimate
+    budget : Budget, optional
+        Default ``current_budget()``.
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> check_estimate(SizeEstimate("x", 2.0**40, 1.0, "--mc = 1e9"))
+    Traceback (most recent call last):
+    ...
+    ValueError: --mc = 1e9: x would need about 1 TB of memory, more than the budget of 1 GB (raise it with --max-memory)
+    """
+    budget = budget or current_budget()
+    if not math.isfinite(estimate.memory) or estimate.memory > budget.max_memory:
+        raise ValueError(f"{estimate.cause}: {estimate.what} would need about {_text(estimate.memory)} of memory, "
+                         f"more than the budget of {_text(budget.max_memory)} (raise it with --max-memory)")
+    if not math.isfinite(estimate.seconds) or estimate.seconds > budget.max_seconds:
+        raise ValueError(f"{estimate.cause}: {estimate.what} would take about {_seconds(estimate.seconds)}, more "
+                         f"than the budget of {_seconds(budget.max_seconds)} (raise it with --max-time)")
+    return estimate
+
+
+def check_code(design, budget: Budget | None = None) -> SizeEstimate:
+    """``check_estimate(code_estimate(design))``: call before building or generating a design's step.
+
+    Parameters
+    ----------
+    design : Design
+    budget : Budget, optional
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> check_code(pendulum_design()).what
+    "the controller's expression graph and its C code"
+    """
+    return check_estimate(code_estimate(design), budget)
+
+
+def check_simulation(design, t_final: float, runs: int = 1, budget: Budget | None = None) -> SizeEstimate:
+    """``check_code`` and ``check_estimate(simulation_estimate(...))``: call before a simulation allocates.
+
+    Parameters
+    ----------
+    design : Design
+    t_final : float
+    runs : int
+    budget : Budget, optional
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> check_simulation(pendulum_design(), 2000.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: t_final = 2000 s at timing.h = 0.001 s: 2e+06 samples of 344 state entries, 1 run(s): the simulation would need about 5.45 GB of memory, more than the budget of 1 GB (raise it with --max-memory)
+    """
+    check_code(design, budget)
+    return check_estimate(simulation_estimate(design, t_final, runs), budget)
+
+
+def check_monte_carlo(design, runs: int, t_final: float, threads: int = 1,
+                      budget: Budget | None = None) -> SizeEstimate:
+    """``check_estimate(monte_carlo_estimate(...))``: call before a Monte Carlo allocates.
+
+    Parameters
+    ----------
+    design : Design
+    runs, threads : int
+    t_final : float
+    budget : Budget, optional
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> check_monte_carlo(pendulum_design(), 10**9, 20.0).memory
+    Traceback (most recent call last):
+    ...
+    ValueError: --mc 1000000000 runs of 2e+04 samples: the Monte Carlo would need about 2.33e+03 TB of memory, more than the budget of 1 GB (raise it with --max-memory)
+    """
+    return check_estimate(monte_carlo_estimate(design, runs, t_final, threads), budget)
