@@ -73,11 +73,8 @@ def _digest_from_mapping(data: dict, source: str) -> CertificateDigest:
 
 
 def _load_certificate_file(path: Path, design) -> Certificate:
-    try:
-        return Certificate.from_json(path.read_text(), design=design)  # ValueError on another design's hash
-    except (KeyError, TypeError, AttributeError) as exc:
-        raise ValueError(f"certificate file {str(path)!r}: not an ncskit certificate (missing or malformed "
-                         f"{exc})") from None
+    # every structural problem, a changed field and another design's hash are one ValueError
+    return Certificate.load(path, design=design)
 
 
 def certificate_digest(design, certificate=None, compute: bool = True) -> CertificateDigest:
@@ -126,8 +123,6 @@ def certificate_digest(design, certificate=None, compute: bool = True) -> Certif
         source = "computed by ncskit.verification.certify at export"
     elif isinstance(certificate, (str, Path)):
         path = Path(certificate)
-        if not path.is_file():
-            raise ValueError(f"certificate file {str(path)!r}: no such file")
         certificate = _load_certificate_file(path, design)
         source = f"file {path.name}"
     if isinstance(certificate, CertificateDigest):

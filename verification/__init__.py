@@ -10,7 +10,7 @@ searches (T20).
 from .adaptive import AdaptiveBound, theorem1b_adaptive
 from .assumptions import Assumptions, compute_assumptions
 from .bounded_real import ObserverBound, theorem1a_observer
-from .certificate import CERTIFICATE_FORMAT, ERROR_RADII, Certificate
+from .certificate import CERTIFICATE_FORMAT, ERROR_RADII, Certificate, CertificateFormatWarning, compare_certificates
 from .certifier import certified_radii, certify
 from .checks import Check
 from .containment import ErrorBoxes
@@ -22,7 +22,8 @@ from .saturation import SaturationBound
 from .tracking import TrackingBound, theorem2_tracking
 
 __all__ = [
-    "certify", "Certificate", "CERTIFICATE_FORMAT", "ERROR_RADII", "Check",
+    "certify", "Certificate", "CERTIFICATE_FORMAT", "CertificateFormatWarning", "ERROR_RADII", "Check",
+    "compare_certificates",
     "certified_delay_margin", "radius_curve", "radius_curve_table",
     "Assumptions", "compute_assumptions",
     "ObserverBound", "theorem1a_observer",

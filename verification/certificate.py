@@ -3,17 +3,35 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .certificate_schema import content_digest, field_digests, find_changed_field, validate_certificate_dict
 from .checks import Check
 from .checks import _num as _f  # JSON-safe float: nan/inf as strings
 
-__all__ = ["Certificate", "CERTIFICATE_FORMAT", "ERROR_RADII", "jsonable_fields", "format_number"]
+__all__ = ["Certificate", "CERTIFICATE_FORMAT", "READABLE_CERTIFICATE_FORMATS", "CertificateFormatWarning",
+           "ERROR_RADII", "jsonable_fields", "format_number", "compare_certificates"]
 
-CERTIFICATE_FORMAT = "ncskit-certificate/1"
-"""The ``format`` of the certificate's JSON; ``Certificate.from_json`` reads only this one."""
+CERTIFICATE_FORMAT = "ncskit-certificate/2"
+"""The ``format`` of the certificate's JSON: ``/1`` plus ``digest`` (SHA-256 of every field and of the whole,
+``certificate_schema``), checked on load."""
+
+_FORMAT_1 = "ncskit-certificate/1"
+READABLE_CERTIFICATE_FORMATS = (_FORMAT_1, CERTIFICATE_FORMAT)
+"""Every format ``Certificate.from_json`` reads (``/1``, which has no digest, with a one-line warning)."""
+
+
+class CertificateFormatWarning(UserWarning):
+    """A certificate of an older format (without a content digest) was read.
+
+    Examples
+    --------
+    >>> issubclass(CertificateFormatWarning, UserWarning)
+    True
+    """
 
 ERROR_RADII = ("observer", "prediction", "tracking")
 """The radii of the three state errors a simulation measures: observer ||x(t-T) - xi_hat(t)||, prediction
@@ -228,13 +246,13 @@ class Certificate:
                 "radii": {k: _f(v) for k, v in self.radii.items()}}
 
     def to_dict(self) -> dict:
-        """The certificate as JSON types (format ``CERTIFICATE_FORMAT``).
+        """The certificate as JSON types (format ``CERTIFICATE_FORMAT``), with its content digest.
 
         Returns
         -------
         dict
         """
-        return {
+        d = {
             "format": CERTIFICATE_FORMAT,
             "design_hash": self.design_hash,
             "passed": bool(self.passed),
@@ -247,6 +265,10 @@ class Certificate:
             "constants": self.constants,
             "wall_time": self.wall_time,
         }
+        # the digest of what JSON reads back (a float's repr round-trips), so a loaded copy checks
+        d = json.loads(json.dumps(d))
+        d["digest"] = {"content": content_digest(d), "fields": field_digests(d), "design_hash": self.design_hash}
+        return d
 
     def to_json(self) -> str:
         """``to_dict`` as indented JSON text.
@@ -256,6 +278,28 @@ class Certificate:
         str
         """
         return json.dumps(self.to_dict(), indent=2, sort_keys=False)
+
+    @classmethod
+    def load(cls, path, design=None) -> "Certificate":
+        """Read a certificate JSON file; see ``from_dict`` (a file that cannot be read is one ``ValueError``).
+
+        Parameters
+        ----------
+        path : str or Path
+        design : ncskit.design.Design, optional
+            When given, a certificate for another design is refused.
+
+        Returns
+        -------
+        Certificate
+        """
+        from ncskit.design.input_file import read_input_text
+
+        text = read_input_text(path, "certificate file")
+        try:
+            return cls.from_json(text, design=design)
+        except ValueError as exc:
+            raise ValueError(f"certificate file {str(path)!r}: {str(exc).removeprefix('certificate: ')}") from None
 
     @classmethod
     def from_json(cls, text: str, design=None) -> "Certificate":
@@ -275,12 +319,15 @@ class Certificate:
             d = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ValueError(f"certificate: not valid JSON ({exc})") from None
+        except RecursionError:
+            raise ValueError("certificate: not valid JSON (nested too deeply)") from None
         return cls.from_dict(d, design)
 
     @classmethod
     def from_dict(cls, d: dict, design=None) -> "Certificate":
-        """The certificate of a ``to_dict`` mapping; ValueError (one line) for another format, for a verdict that
-        disagrees with its checks, or (``design`` given) for another design hash.
+        """The certificate of a ``to_dict`` mapping, checked: one-line ValueError for another format, a missing
+        or mistyped key (named), numbers that contradict a verdict, a content digest that does not match (the
+        changed field named) or (``design`` given) another design or a P of another size.
 
         Parameters
         ----------
@@ -291,18 +338,76 @@ class Certificate:
         -------
         Certificate
         """
-        if not isinstance(d, dict) or d.get("format") != CERTIFICATE_FORMAT:
-            fmt = d.get("format") if isinstance(d, dict) else None
-            raise ValueError(f"certificate: format = {fmt!r}, this ncskit reads {CERTIFICATE_FORMAT!r}")
-        if design is not None and d.get("design_hash") != design.hash:
+        fmt = d.get("format") if isinstance(d, dict) else None
+        if fmt not in READABLE_CERTIFICATE_FORMATS:
+            raise ValueError(f"certificate: format = {fmt!r}, this ncskit reads "
+                             f"{' and '.join(map(repr, READABLE_CERTIFICATE_FORMATS))}")
+        validate_certificate_dict(d, with_digest=fmt == CERTIFICATE_FORMAT)
+        if fmt == _FORMAT_1:
+            warnings.warn(f"read a {_FORMAT_1} certificate, which has no content digest: its numbers are checked "
+                          "for consistency only; certify again to get a digest", CertificateFormatWarning,
+                          stacklevel=3)
+        else:
+            changed = find_changed_field(d)
+            if changed is not None:
+                raise ValueError(f"certificate: field {changed!r} was changed after certify wrote it (its digest "
+                                 "does not match); certify the design again")
+        if design is not None and d["design_hash"] != design.hash:
             raise ValueError(f"certificate is for design {str(d.get('design_hash'))[:12]}, "
                              f"not for this design {design.hash[:12]}")
-        checks = [Check.from_dict(c) for c in d["checks"]]
-        passed = bool(d["passed"])
-        if passed != all(c.passed for c in checks):
-            raise ValueError("certificate: 'passed' disagrees with its checks")
         lyap = d["lyapunov"]
-        return cls(design_hash=d["design_hash"], passed=passed, checks=checks,
+        if design is not None and len(lyap["P"]) != design.n:
+            raise ValueError(f"certificate: lyapunov.P is {len(lyap['P'])} x {len(lyap['P'])}; the design has "
+                             f"order n = {design.n}")
+        checks = [Check.from_dict(c) for c in d["checks"]]
+        return cls(design_hash=d["design_hash"], passed=bool(d["passed"]), checks=checks,
                    radii={k: float(v) for k, v in d["radii"].items()}, alpha=float(d["alpha"]),
                    beta=float(d["beta"]), P=np.array(lyap["P"], float), xi_hat_slice=tuple(lyap["xi_hat_slice"]),
                    constants=d.get("constants", {}), wall_time=float(d.get("wall_time", 0.0)))
+
+
+def compare_certificates(given, fresh, rtol: float = 1e-6) -> list:
+    """What differs between a certificate read from a file and one just computed for the same design.
+
+    The verdicts, the names and verdicts of the checks, and the radii, alpha and beta (to ``rtol``;
+    the counterexample searches are seeded, so a re-run gives the same numbers up to solver rounding).
+
+    Parameters
+    ----------
+    given, fresh : Certificate
+    rtol : float
+        Relative tolerance on the numbers.
+
+    Returns
+    -------
+    list of str
+        One entry per difference; empty when they agree.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ncskit.verification import Check
+    >>> a = Certificate("0" * 64, True, [Check("lmi", True, 1.0, 2.0, "", "")], {"tracking": 0.4}, 1.0, 0.1,
+    ...                 np.eye(1), (0, 1))
+    >>> b = Certificate("0" * 64, True, [Check("lmi", True, 1.0, 2.0, "", "")], {"tracking": 0.5}, 1.0, 0.1,
+    ...                 np.eye(1), (0, 1))
+    >>> compare_certificates(a, b)
+    ['radii.tracking: file 0.4, fresh 0.5']
+    """
+    out = []
+    if given.passed != fresh.passed:
+        out.append(f"passed: file {given.passed}, fresh {fresh.passed}")
+    g, f = {c.name: c for c in given.checks}, {c.name: c for c in fresh.checks}
+    for name in sorted(set(g) | set(f)):
+        if name not in g or name not in f:
+            out.append(f"check {name}: only in the {'file' if name in g else 'fresh certificate'}")
+        elif g[name].passed != f[name].passed:
+            out.append(f"check {name}: file {'pass' if g[name].passed else 'FAIL'}, fresh "
+                       f"{'pass' if f[name].passed else 'FAIL'}")
+    numbers = [(f"radii.{k}", given.radii.get(k, math.nan), fresh.radii.get(k, math.nan))
+               for k in sorted(set(given.radii) | set(fresh.radii))]
+    numbers += [("alpha", given.alpha, fresh.alpha), ("beta", given.beta, fresh.beta)]
+    for name, a, b in numbers:
+        if not (a == b or math.isclose(a, b, rel_tol=rtol)):
+            out.append(f"{name}: file {a:.6g}, fresh {b:.6g}")
+    return out

@@ -381,7 +381,7 @@ def test_certificate_json_file(tmp_path, design):
     data = json.loads(good.read_text())
     del data["lyapunov"]
     truncated.write_text(json.dumps(data))
-    with pytest.raises(ValueError, match="not an ncskit certificate"):
+    with pytest.raises(ValueError, match="missing 'lyapunov'"):
         certificate_digest(design, truncated)
     lacking = made_up_certificate(design.hash, radii={"observer": 0.1, "tracking": 0.2})
     with pytest.raises(ValueError, match="radii lack 'prediction'"):
