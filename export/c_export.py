@@ -61,6 +61,7 @@ from pathlib import Path
 import casadi as ca
 
 from ncskit.design import aux_layout, controller_layout, controller_step, plant_step
+from ncskit.design.budget import check_code
 from ncskit.design.codegen import C_REAL_TYPES
 
 from .c_syntax import c_define, c_number
@@ -319,26 +320,27 @@ def export_c(design, out, *, certificate=None, real: str = "double", force: bool
         raise ValueError(f"real = {real!r}: must be one of {REAL_TYPES}")
     validate_prefix(prefix)
     tgt = get_target(target)
+    check_code(design)  # before certify or code generation: a design too large to generate is refused at once
     digest = certificate_digest(design, certificate, compute=compute_certificate)
     outdir = OutputDir(out, overwrite=force)
+    names = export_file_names(prefix, target)
+    # Claim every name before generating or writing anything: a refusal leaves the directory as it was.
+    files = {name: outdir.claim(name) for name in names}
     fun = generated_controller_function(design, cse=cse, real=real, prefix=prefix)
     texts = {}
     texts.update(generated_sources(fun, "controller", real, prefix))
     texts.update(generated_sources(_renamed(plant_step(design), prefix, False), "plant", "double", prefix))
     texts.update(render_bundle(design, fun, real, digest, prefix, target, target_text))
-    names = export_file_names(prefix, target)
     assert set(texts) == set(names), sorted(set(texts) ^ set(names))
-    # Claim every name before writing anything, so that a refusal leaves the directory's files as they were.
-    files = {name: outdir.claim(name) for name in names}
-    for name, path in files.items():
-        path.write_text(texts[name])
+    for name in names:  # each enters the manifest once written; the manifest is replaced atomically
+        outdir.write_text(name, texts[name])
     figures, note = (), ("" if tgt.name == "host" else "not measured")
     if tgt.name != "host" and measure and target_text is None:
         from .cortex_m import cortex_m_text, measure_precisions  # it exports again with export_c
 
         figures, note = measure_precisions(design, outdir.path, real, digest, prefix, steps)
         readme = render_bundle(design, fun, real, digest, prefix, target, cortex_m_text(figures or note))
-        files["README.md"].write_text(readme["README.md"])
+        outdir.write_text("README.md", readme["README.md"])
     return ExportResult(outdir.path, files, digest, real, operation_counts(fun), prefix, tgt.name, figures, note)
 
 

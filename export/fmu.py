@@ -357,6 +357,8 @@ def export_fmu(design, out, *, certificate=None, compute_certificate: bool = Tru
     if os.uname().sysname != "Linux" or os.uname().machine not in ("x86_64", "amd64"):
         raise ValueError(f"export-fmu: builds a linux64 binary, and this machine is {os.uname().sysname} "
                          f"{os.uname().machine}")
+    if path.is_symlink():
+        raise FileExistsError(f"{str(path)!r} is a symbolic link; refusing to write through it (remove it)")
     if path.exists() and (path.is_dir() or not _is_ncskit_fmu(path)) and not force:
         raise FileExistsError(f"{str(path)!r} exists and was not written by ncskit; refusing to overwrite it "
                               "(use --force)")
@@ -395,7 +397,9 @@ def export_fmu(design, out, *, certificate=None, compute_certificate: bool = Tru
             "OUTPUTS": "\n".join(f'      <Unknown index="{i}" dependencies=""/>' for i in outputs),
         })
         path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(path.name + ".part")
+        fd, partial = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        os.close(fd)
+        partial = Path(partial)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml", xml)
             z.write(lib, f"binaries/linux64/{identifier}.so")

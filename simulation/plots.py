@@ -1,6 +1,8 @@
 """Matplotlib figures of simulated runs (PNG and PDF)."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -61,12 +63,39 @@ def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",
     return _save(fig, out, stem, formats)
 
 
+def write_output(out, name: str, writer) -> Path:
+    """Write the file ``name`` of ``out`` with ``writer(path)``: through ``out.write_with`` (an ``OutputDir``
+    writes a temporary file, renames it and only then records it), else at ``out.claim(name)``.
+
+    Parameters
+    ----------
+    out : OutputDir or object with ``claim(name)``
+    name : str
+    writer : callable
+        Writes the whole file at the path it is given.
+
+    Returns
+    -------
+    Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from ncskit.export import OutputDir
+    >>> write_output(OutputDir(tempfile.mkdtemp()), "a.txt", lambda p: p.write_text("a")).name
+    'a.txt'
+    """
+    if hasattr(out, "write_with"):
+        return out.write_with(name, writer)
+    path = out.claim(name)
+    writer(path)
+    return path
+
+
 def _save(fig, out, stem, formats):
     written = []
     for fmt in formats:
-        path = out.claim(f"{stem}.{fmt}")
-        fig.savefig(path, dpi=120)
-        written.append(path)
+        written.append(write_output(out, f"{stem}.{fmt}", lambda p, fmt=fmt: fig.savefig(p, dpi=120, format=fmt)))
     plt.close(fig)
     return written
 

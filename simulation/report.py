@@ -341,25 +341,22 @@ class SimulationReport:
         list of Path
             The files written, in that order.
         """
-        from .plots import plot_comparison, plot_mc_envelope, plot_run
+        from .plots import plot_comparison, plot_mc_envelope, plot_run, write_output
 
         step = self.step
         written = []
         if self.monte_carlo is not None:
             radii = {k: float(v) for k, v in step.certificate.radii.items()}
             written += plot_mc_envelope(self.monte_carlo, out, radii)
-        npz = out.claim("trajectories.npz")
-        np.savez_compressed(npz, **self.arrays())
-        written.append(npz)
+        arrays = self.arrays()
+        written.append(write_output(out, "trajectories.npz", lambda p: np.savez_compressed(p, **arrays)))
         written += plot_run(step.trajectory, out, "run", step.validation)
         written += plot_comparison(self.baselines.trajectories, out, "baselines", formats=("png", "pdf"))
         if step.validation is not None:
-            path = out.claim("validation.json")
-            path.write_text(json.dumps(step.validation.to_dict(), indent=1, default=float))
-            written.append(path)
-        path = out.claim("summary.md")
-        path.write_text(self.summary_markdown([p.name for p in written]))
-        written.append(path)
+            text = json.dumps(step.validation.to_dict(), indent=1, default=float)
+            written.append(write_output(out, "validation.json", lambda p: p.write_text(text)))
+        summary = self.summary_markdown([p.name for p in written])
+        written.append(write_output(out, "summary.md", lambda p: p.write_text(summary)))
         return written
 
 

@@ -52,8 +52,7 @@ def _certificate(design, out):
           f"({'PASSED' if cert.passed else 'FAILED: ' + ', '.join(c.name for c in failed)}), "
           f"{cert.wall_time:.1f} s")
     print("  radii: " + ", ".join(f"{k} {cert.radii[k]:.4g}" for k in ERROR_RADII))
-    path = out.claim("certificate.json")
-    path.write_text(cert.to_json())
+    path = out.write_text("certificate.json", cert.to_json())
     print(f"  written to {path} (all checks: `ncskit certify FILE`)")
     return cert
 
