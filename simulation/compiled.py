@@ -30,6 +30,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+import warnings
 from collections import OrderedDict
 from pathlib import Path
 
@@ -109,28 +110,111 @@ def _generate(fun: ca.Function) -> bytes:
     return generate_c(fun)[f"{fun.name()}.c"].encode()
 
 
+class CacheWarning(UserWarning):
+    """A one-line notice about the compiled-library cache (a corrupt entry rebuilt, an unusable directory).
+
+    Examples
+    --------
+    >>> issubclass(CacheWarning, UserWarning)
+    True
+    """
+
+
+_NOTICED: set[str] = set()
+_PRIVATE: list[Path] = []
+
+
+def _notice(key: str, message: str):
+    """Warn once per process and ``key`` (one line: no source line is shown)."""
+    if key not in _NOTICED:
+        _NOTICED.add(key)
+        warnings.warn_explicit(message, CacheWarning, "ncskit cache", 0)
+
+
+def _private_directory() -> Path:
+    """A fresh 0700 directory of this process (never a fixed, shared path)."""
+    if not _PRIVATE:
+        _PRIVATE.append(Path(tempfile.mkdtemp(prefix="ncskit-cache-")))  # mkdtemp: mode 0700, owned by us
+    return _PRIVATE[0]
+
+
+def _usable(directory: Path) -> str:
+    """Why ``directory`` cannot hold trusted libraries ('' when it can): ours, not writable by others, writable."""
+    try:
+        directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = os.lstat(directory)
+    except OSError as exc:
+        return f"cannot be created ({exc.strerror or exc})"
+    if os.path.islink(directory) or not os.path.isdir(directory):
+        return "is not a directory (or is a symbolic link)"
+    if st.st_uid != os.getuid():
+        return "belongs to another user"
+    if st.st_mode & 0o077:
+        try:
+            os.chmod(directory, 0o700)
+        except OSError:
+            return "is open to other users and cannot be made private"
+    if not os.access(directory, os.W_OK | os.X_OK):
+        return "is read-only"
+    return ""
+
+
 def _cache_directory(directory: Path | None) -> Path:
     directory = Path(directory) if directory is not None else cache_dir() / "compiled"
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError:  # unwritable home: fall back to a per-machine temporary cache
-        directory = Path(tempfile.gettempdir()) / "ncskit-cache" / "compiled"
-        directory.mkdir(parents=True, exist_ok=True)
+    problem = _usable(directory)
+    if problem:
+        private = _private_directory()
+        _notice(str(directory), f"compiled-library cache {str(directory)!r} {problem}; compiling into the private "
+                                f"temporary directory {str(private)!r} for this process")
+        return private
     return directory
+
+
+def _library_digest(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _verified(lib: Path, src_hash: str) -> bool:
+    """Whether ``lib`` is the library compiled from the source of hash ``src_hash``: its record names that
+    source and the file's own SHA-256 matches the record. Nothing is loaded by its name alone."""
+    record = lib.with_suffix(".sha256")
+    try:
+        if lib.is_symlink() or record.is_symlink() or not lib.is_file():
+            return False
+        source_digest, library_digest = record.read_text().split()
+        return source_digest == src_hash and library_digest == _library_digest(lib)
+    except (OSError, ValueError):
+        return False
 
 
 def _build(name: str, source: bytes, key: str, directory: Path | None = None) -> Path:
     """Compile ``source`` into the cache (once) and return the library's path."""
     directory = _cache_directory(directory)
+    try:
+        return _build_in(name, source, key, directory)
+    except OSError as exc:  # a cache that cannot be written after all (a read-only file system, a full disk)
+        if directory in _PRIVATE:
+            raise
+        private = _private_directory()
+        _notice(str(directory), f"compiled-library cache {str(directory)!r} cannot be written "
+                                f"({exc.strerror or exc}); compiling into the private temporary directory "
+                                f"{str(private)!r} for this process")
+        return _build_in(name, source, key, private)
+
+
+def _build_in(name: str, source: bytes, key: str, directory: Path) -> Path:
     flags = _cflags()
     src_hash = hashlib.sha256(source + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()
     stem = f"{key[:16]}-{name}-{src_hash[:12]}"
     lib = directory / f"{stem}.so"
     c_path = directory / f"{stem}.c"
-    if lib.exists():
+    if _verified(lib, src_hash):
         _touch(lib)
         _touch(c_path)
         return lib
+    if lib.exists() or lib.is_symlink():
+        _notice(str(lib), f"cached library {str(lib)!r} does not match its source digest (corrupt, truncated or "
+                          "not written by ncskit); rebuilt")
     _write_atomically(c_path, source)
     fd, partial = tempfile.mkstemp(prefix=f"{stem}.so", suffix=".part", dir=directory)
     os.close(fd)
@@ -139,8 +223,9 @@ def _build(name: str, source: bytes, key: str, directory: Path | None = None) ->
     if proc.returncode != 0:
         Path(partial).unlink(missing_ok=True)
         raise ValueError(f"compiled backend: {' '.join(cmd)} failed: {proc.stderr.strip()[:500]}")
+    _write_atomically(lib.with_suffix(".sha256"), f"{src_hash} {_library_digest(Path(partial))}\n".encode())
     os.replace(partial, lib)
-    prune_cache(directory=directory, keep=(lib, c_path))
+    prune_cache(directory=directory, keep=(lib, c_path, lib.with_suffix(".sha256")))
     return lib
 
 
@@ -159,8 +244,8 @@ def _write_atomically(path: Path, data: bytes):
     os.replace(partial, path)
 
 
-_CACHE_NAME = re.compile(r"^[^/]+-[A-Za-z0-9_]+-[0-9a-f]{12}\.(so|c)$")
-_PARTIAL_NAME = re.compile(r"^[^/]+-[A-Za-z0-9_]+-[0-9a-f]{12}\.(so|c).*\.part$")
+_CACHE_NAME = re.compile(r"^[^/]+-[A-Za-z0-9_]+-[0-9a-f]{12}\.(so|c|sha256)$")
+_PARTIAL_NAME = re.compile(r"^[^/]+-[A-Za-z0-9_]+-[0-9a-f]{12}\.(so|c|sha256).*\.part$")
 
 CACHE_MAX_AGE_DAYS = 30.0
 """Libraries (and their C) unused for this long are removed whenever a new one is compiled."""
