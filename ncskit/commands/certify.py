@@ -1,7 +1,8 @@
-"""``ncskit certify FILE [--json OUT] [--force] [--rho R1,R2,...]``: every proof condition as a table; exit 1 when any
-fails."""
+"""``ncskit certify FILE [--json OUT] [--force] [--rho R1,R2,...] [--verify CERT]``: every proof condition as a
+table; exit 1 when any fails (or, with ``--verify``, when CERT differs from a fresh certificate)."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 
@@ -11,7 +12,7 @@ def run(args) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``design``, ``json``, ``force``, ``starts``, ``rho``.
+        ``design``, ``json``, ``force``, ``starts``, ``rho``, ``verify``.
 
     Returns
     -------
@@ -22,40 +23,55 @@ def run(args) -> int:
     Examples
     --------
     >>> import argparse, contextlib, io
-    >>> args = argparse.Namespace(design="examples/pendulum.toml", json=None, force=False, starts=2, rho=None)
+    >>> args = argparse.Namespace(design="examples/pendulum.toml", json=None, force=False, starts=2, rho=None,
+    ...                           verify=None)
     >>> with contextlib.redirect_stdout(io.StringIO()) as printed:
     ...     status = run(args)  # doctest: +SKIP
     >>> status, "PASSED: 21/21 checks pass" in printed.getvalue()  # doctest: +SKIP
     (0, True)
     """
     from ncskit.design import load_design
+    from ncskit.design.budget import check_code
     from ncskit.export import OutputDir
-    from ncskit.verification import certify, radius_curve, radius_curve_table
+    from ncskit.verification import Certificate, certify, compare_certificates, radius_curve, radius_curve_table
 
+    if args.starts < 1:
+        raise ValueError(f"--starts {args.starts}: need at least 1 IPOPT start per counterexample search")
     rhos = None
     if args.rho:
         try:
             rhos = [float(r) for r in args.rho.split(",")]
         except ValueError:
             raise ValueError(f"--rho {args.rho!r}: need comma-separated numbers, e.g. 0.001,0.005,0.01") from None
+        bad = [r for r in rhos if not math.isfinite(r) or r <= 0]
+        if bad:
+            raise ValueError(f"--rho {args.rho!r}: every ball radius must be a finite number > 0 (got {bad[0]!r})")
     design = load_design(args.design)
-    target = None
+    given = Certificate.load(args.verify, design=design) if args.verify else None
+    out = None
     if args.json:
-        out = Path(args.json)
-        if out.is_dir():
+        target = Path(args.json)
+        if target.is_dir():
             raise ValueError(f"--json {args.json!r} is a directory; give a file name")
-        target = OutputDir(out.parent if str(out.parent) else ".", overwrite=args.force).claim(out.name)
+        out = OutputDir(target.parent if str(target.parent) else ".", overwrite=args.force)
+        out.claim(target.name)  # refuse before the work; the name is recorded once the file is written
+    check_code(design)
     cert = certify(design, starts=args.starts)
     print(f"ncskit certify: {args.design} (design {design.hash[:12]}, plant {design.plant.name}, "
           f"T = {design.timing.T * 1e3:g} ms, h = {design.timing.h * 1e3:g} ms)")
     print(cert.table())
     print("\n" + cert.summary())
-    if target is not None:
-        target.write_text(cert.to_json())
-        print(f"certificate: {target}")
+    if out is not None:
+        print(f"certificate: {out.write_text(Path(args.json).name, cert.to_json())}")
     if rhos:
         print("\nradii vs the ball radius rho (ball around the design's prior):")
         print(radius_curve_table(radius_curve(design, rhos, starts=args.starts)))
+    if given is not None:
+        differences = compare_certificates(given, cert)
+        if differences:
+            print(f"\n--verify {args.verify}: DIFFERS from a fresh certify: " + "; ".join(differences))
+            return 1
+        print(f"\n--verify {args.verify}: the same verdict, checks and radii as a fresh certify")
     return 0 if cert.passed else 1
 
 
@@ -81,4 +97,6 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true", help="overwrite OUT even if ncskit did not write it")
     p.add_argument("--starts", type=int, default=10, help="IPOPT starts per counterexample search (default 10)")
     p.add_argument("--rho", metavar="R1,R2,...", help="also print the radii for these ball radii rho")
+    p.add_argument("--verify", metavar="CERT", help="re-run the checks and compare them with the certificate CERT "
+                                                    "(exit 1 when they differ)")
     p.set_defaults(func=run)

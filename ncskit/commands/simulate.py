@@ -1,6 +1,8 @@
 """``ncskit simulate FILE``: baselines, certificate validation, Monte Carlo, plots, npz and summary."""
 from __future__ import annotations
 
+import math
+
 
 def run(args) -> int:
     """Simulate ``args.design`` on a named scenario, print the report and write its files into ``args.out``.
@@ -27,24 +29,29 @@ def run(args) -> int:
     >>> status, "conservatism" in printed.getvalue()  # doctest: +SKIP
     (0, True)
     """
-    from pathlib import Path
-
     from ncskit.design import load_design
+    from ncskit.design.budget import COPIES_PER_SIMULATION, check_monte_carlo, check_simulation
     from ncskit.export import OutputDir
     from ncskit.simulation import named_scenario, simulation_heading, simulation_report
     from ncskit.verification import Certificate
 
     if args.mc is not None and args.mc < 0:
         raise ValueError(f"--mc {args.mc}: the number of runs must be >= 0")
+    for option, value in (("--threads", args.threads), ("--processes", args.processes)):
+        if value < 1:
+            raise ValueError(f"{option} {value}: need at least 1")
+    if args.t_final is not None and not (math.isfinite(args.t_final) and args.t_final > 0):
+        raise ValueError(f"--t-final {args.t_final}: the horizon must be a finite number of seconds > 0")
     design = load_design(args.design)
     certificate = None
     if args.certificate:
-        path = Path(args.certificate)
-        if not path.is_file():
-            raise ValueError(f"--certificate {args.certificate!r}: no such file")
-        certificate = Certificate.from_json(path.read_text(), design=design)
+        certificate = Certificate.load(args.certificate, design=design)
     scenario = named_scenario(design, args.scenario, args.t_final, args.seed)
     scenario.check(design)
+    # refuse work that does not fit before anything is built or allocated
+    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION)
+    if args.mc:
+        check_monte_carlo(design, args.mc, scenario.t_final, args.threads * args.processes)
     out = OutputDir(args.out, overwrite=args.force)
     print(simulation_heading(design, scenario))
     report = simulation_report(design, scenario, certificate=certificate, backend=args.backend,
