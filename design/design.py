@@ -233,7 +233,12 @@ class Design:
     @cached_property
     def gains(self) -> ObserverGains:
         """The observer gains (L, A_o, b0, the filter 1/N(s)) from A_s, N(s) and alpha0."""
-        return design_observer(self.companion.poly, self.observer.filter_roots, self.observer.alpha0)
+        try:
+            return design_observer(self.companion.poly, self.observer.filter_roots, self.observer.alpha0)
+        except (np.linalg.LinAlgError, OverflowError, FloatingPointError) as exc:
+            raise ValueError(f"observer: alpha0 = {self.observer.alpha0!r}, filter_roots = "
+                             f"{list(self.observer.filter_roots)!r}: the observer gains cannot be computed "
+                             f"({exc})") from None
 
     @property
     def regressor_size(self) -> int:

@@ -106,7 +106,7 @@ def certify(design, assumptions: Assumptions | None = None, starts: int = 10) ->
     with threadpool_limits(limits=1, user_api="blas"):
         try:
             return _certify(design, assumptions, starts)
-        except (OverflowError, FloatingPointError) as exc:
+        except (OverflowError, FloatingPointError, np.linalg.LinAlgError) as exc:
             raise ValueError(f"certify: numerical overflow ({exc}) in a bound of the design; its largest "
                              f"settings: {_largest_settings(design)}") from None
 
