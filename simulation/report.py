@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ncskit.design.budget import COPIES_PER_SIMULATION, check_monte_carlo, check_simulation
 from ncskit.design.predictors import predictor_kind, predictor_kinds
 
 from .baselines import BaselineRun, baseline_table, run_baselines
@@ -399,8 +400,15 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
         raise ValueError(f"backend = {backend!r}: must be 'auto' or one of {list(BACKENDS)}")
     if int(mc_runs) != mc_runs or mc_runs < 0:
         raise ValueError(f"mc_runs = {mc_runs!r}: the number of Monte Carlo runs must be an integer >= 0")
+    for name, value in (("threads", threads), ("processes", processes)):
+        if isinstance(value, bool) or int(value) != value or value < 1:
+            raise ValueError(f"{name} = {value!r}: need an integer >= 1")
     scenario = scenario_from_design(design) if scenario is None else scenario
     scenario.check(design)
+    # every run this report holds, and the Monte Carlo, are checked against the budget before any starts
+    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION)
+    if mc_runs:
+        check_monte_carlo(design, int(mc_runs), scenario.t_final, threads * processes)
     single = "vm" if backend == "auto" else backend
     step = validation_step(design, certificate, scenario=scenario, backend=single)
     base = run_baselines(design, scenario, backend=single, progress=progress)
