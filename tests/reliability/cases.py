@@ -128,6 +128,7 @@ DESIGN_EDITS = [
     DesignEdit("not TOML", raw="this is = = not toml [", expect=("not valid TOML",)),
     DesignEdit("100000 nested [", raw="[plant]\nu_max = " + "[" * 100000, expect=("TOML",)),
     DesignEdit("empty file", raw="", expect=("missing section",)),
+    DesignEdit("alpha0 = 1e308", ("observer", "alpha0"), 1e308, ("observer.alpha0",), commands=("certify",)),
     # too large to build or hold: refused before any work (also run in a subprocess, ``HEAVY``)
     DesignEdit("rk4_substeps = 1e9", ("timing", "rk4_substeps"), 10**9, ("timing.rk4_substeps", "budget"),
                commands=("certify", "export-c", "simulate")),

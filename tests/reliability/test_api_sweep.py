@@ -12,6 +12,7 @@ from ncskit.verification import Certificate, certify
 from .cases import CERTIFICATE_EDITS, DESIGN_EDITS, _tamper
 
 HEAVY_EDITS = {"rk4_substeps = 1e9", "h = 1e-9", "T = 1000", "basis 1000 x 1000"}
+LOADABLE = HEAVY_EDITS | {"alpha0 = 1e308"}  # valid files: the work on them is what must be refused
 
 
 def one_line_value_error(call, expect):
@@ -25,7 +26,7 @@ def one_line_value_error(call, expect):
     return message
 
 
-@pytest.mark.parametrize("edit", [e for e in DESIGN_EDITS if e.name not in HEAVY_EDITS], ids=lambda e: e.name)
+@pytest.mark.parametrize("edit", [e for e in DESIGN_EDITS if e.name not in LOADABLE], ids=lambda e: e.name)
 def test_bad_design_file(edit, tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(edit.text())
@@ -43,6 +44,12 @@ def test_too_large_is_refused_before_work(edit, operation, tmp_path):
             "certify": lambda: certify(design, starts=1)}[operation]
     one_line_value_error(call, ("budget",))
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_overflowing_value_is_named(tmp_path):
+    path = tmp_path / "big.toml"
+    path.write_text(next(e for e in DESIGN_EDITS if e.name == "alpha0 = 1e308").text())
+    one_line_value_error(lambda: certify(load_design(path), starts=1), ("observer.alpha0",))
 
 
 @pytest.mark.parametrize("name,edit,expect", CERTIFICATE_EDITS, ids=[c[0] for c in CERTIFICATE_EDITS])
