@@ -10,7 +10,12 @@ still used by the VM backend) without mapaccum's per-level state copies. The lib
     $NCSKIT_CACHE or ~/.cache/ncskit, in compiled/<design hash[:16]>-<name>-<source hash[:12]>.so
 
 so a second process with the same design (and the same CasADi-generated source) loads it
-without compiling. The generated C is written next to it. Compilation goes to a temporary file
+without compiling, but only once it has checked the library against the record ``<stem>.sha256``
+written when it was compiled (the source's hash and the library's own SHA-256): a truncated, replaced
+or planted file is never loaded but rebuilt, with a one-line ``CacheWarning``. The directory is the
+user's own with mode 0700; one that is not (another owner, open to others, read-only, not a
+directory) is reported once and a private temporary directory of the process is used instead. The
+generated C is written next to it. Compilation goes to a temporary file
 first and is renamed into place, so concurrent processes never load a half-written library.
 Each load refreshes the library's modification time; compiling a new library removes the ones
 unused for ``CACHE_MAX_AGE_DAYS`` (``prune_cache``).
