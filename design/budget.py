@@ -45,7 +45,8 @@ SECONDS_PER_SAMPLE_STATE = 2e-9
 """Time per sample and per loop-state entry of a compiled run (1.3 us per sample of the pendulum's 344)."""
 
 COPIES_PER_SIMULATION = 6
-"""Runs a ``ncskit simulate`` holds at once (the design's predictor, the baselines and the ideal loop)."""
+"""Runs a simulation report holds at once (the design's predictor, the baselines and the ideal loop); one of
+them, the validation run, keeps every loop state."""
 
 
 @dataclass(frozen=True)
@@ -280,7 +281,7 @@ def code_estimate(design) -> SizeEstimate:
                         size.nodes * SECONDS_PER_NODE, _cause(design))
 
 
-def simulation_estimate(design, t_final: float, runs: int = 1) -> SizeEstimate:
+def simulation_estimate(design, t_final: float, runs: int = 1, with_states: int = 0) -> SizeEstimate:
     """The cost of holding ``runs`` simulated trajectories of ``t_final`` seconds.
 
     Parameters
@@ -289,7 +290,9 @@ def simulation_estimate(design, t_final: float, runs: int = 1) -> SizeEstimate:
     t_final : float
         Horizon in seconds.
     runs : int
-        Trajectories held at once.
+        Trajectories held at once (their diagnostics and saved fields).
+    with_states : int
+        How many of them also keep every loop state (a certificate's validation needs them).
 
     Returns
     -------
@@ -298,16 +301,16 @@ def simulation_estimate(design, t_final: float, runs: int = 1) -> SizeEstimate:
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> simulation_estimate(pendulum_design(), 20.0).memory < 2**30
+    >>> simulation_estimate(pendulum_design(), 20.0, runs=6, with_states=1).memory < 2**27
     True
     """
     size = design_size(design)
     samples = float(t_final) / design.timing.h
-    per_sample = size.state + 6 * size.n + 10  # the states, the diagnostics and the saved fields
-    return SizeEstimate("the simulation", runs * samples * per_sample * 8.0,
+    per_sample = runs * (2 * (6 * size.n + 10)) + with_states * size.state  # diagnostics, saved fields, states
+    return SizeEstimate("the simulation", samples * per_sample * 8.0,
                         runs * samples * size.state * SECONDS_PER_SAMPLE_STATE,
-                        f"t_final = {t_final:g} s at timing.h = {design.timing.h:g} s: {samples:.4g} samples of "
-                        f"{size.state} state entries, {runs} run(s)")
+                        f"t_final = {t_final:g} s at timing.h = {design.timing.h:g} s: {samples:.4g} samples, "
+                        f"{runs} run(s), {with_states} with every state ({size.state} entries)")
 
 
 def monte_carlo_estimate(design, runs: int, t_final: float, threads: int = 1) -> SizeEstimate:
@@ -333,8 +336,10 @@ def monte_carlo_estimate(design, runs: int, t_final: float, threads: int = 1) ->
     """
     size = design_size(design)
     samples = float(t_final) / design.timing.h
-    per_run = samples * (4 * size.n + 8) * 8.0  # the errors and diagnostics kept of every run
-    return SizeEstimate("the Monte Carlo", runs * per_run + threads * size.state * 8.0 * 1000,
+    per_run = samples / 10 * 3 * 8.0  # what is kept of every run: 3 error envelopes, one value per 10 samples
+    # what each thread holds while a batch of 50 runs goes through a call of 1000 samples
+    per_thread = 50 * (1000 * (6 * size.n + 10) + 2 * size.state) * 8.0
+    return SizeEstimate("the Monte Carlo", runs * per_run + threads * per_thread,
                         runs * samples * size.state * SECONDS_PER_SAMPLE_STATE / max(1, threads),
                         f"--mc {runs} runs of {samples:.4g} samples")
 
@@ -390,14 +395,16 @@ def check_code(design, budget: Budget | None = None) -> SizeEstimate:
     return check_estimate(code_estimate(design), budget)
 
 
-def check_simulation(design, t_final: float, runs: int = 1, budget: Budget | None = None) -> SizeEstimate:
+def check_simulation(design, t_final: float, runs: int = 1, with_states: int = 0,
+                     budget: Budget | None = None) -> SizeEstimate:
     """``check_code`` and ``check_estimate(simulation_estimate(...))``: call before a simulation allocates.
 
     Parameters
     ----------
     design : Design
     t_final : float
-    runs : int
+    runs, with_states : int
+        As in ``simulation_estimate``.
     budget : Budget, optional
 
     Returns
@@ -407,13 +414,13 @@ def check_simulation(design, t_final: float, runs: int = 1, budget: Budget | Non
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> check_simulation(pendulum_design(), 2000.0)
+    >>> check_simulation(pendulum_design(), 5000.0, with_states=1)
     Traceback (most recent call last):
     ...
-    ValueError: t_final = 2000 s at timing.h = 0.001 s: 2e+06 samples of 344 state entries, 1 run(s): the simulation would need about 5.45 GB of memory, more than the budget of 1 GB (raise it with --max-memory)
+    ValueError: t_final = 5000 s at timing.h = 0.001 s: 5e+06 samples, 1 run(s), 1 with every state (344 entries): the simulation would need about 14.5 GB of memory, more than the budget of 1 GB (raise it with --max-memory)
     """
     check_code(design, budget)
-    return check_estimate(simulation_estimate(design, t_final, runs), budget)
+    return check_estimate(simulation_estimate(design, t_final, runs, with_states), budget)
 
 
 def check_monte_carlo(design, runs: int, t_final: float, threads: int = 1,
@@ -437,6 +444,6 @@ def check_monte_carlo(design, runs: int, t_final: float, threads: int = 1,
     >>> check_monte_carlo(pendulum_design(), 10**9, 20.0).memory
     Traceback (most recent call last):
     ...
-    ValueError: --mc 1000000000 runs of 2e+04 samples: the Monte Carlo would need about 2.33e+03 TB of memory, more than the budget of 1 GB (raise it with --max-memory)
+    ValueError: --mc 1000000000 runs of 2e+04 samples: the Monte Carlo would need about 43.7 TB of memory, more than the budget of 1 GB (raise it with --max-memory)
     """
     return check_estimate(monte_carlo_estimate(design, runs, t_final, threads), budget)

@@ -190,7 +190,7 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     t_final = design.scenario.t_final if t_final is None else float(t_final)
     if not np.isfinite(t_final) or t_final <= 0:
         raise ValueError(f"t_final = {t_final!r}: must be a positive finite time")
-    check_simulation(design, t_final, 2 if return_states else 1)  # before building or allocating anything
+    check_simulation(design, t_final, 1, int(return_states))  # before building or allocating anything
     for name, value in (("x0", x0), ("xhat0", xhat0)):
         if value is not None:
             require_finite(name, value)

@@ -406,7 +406,7 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
     scenario = scenario_from_design(design) if scenario is None else scenario
     scenario.check(design)
     # every run this report holds, and the Monte Carlo, are checked against the budget before any starts
-    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION)
+    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
     if mc_runs:
         check_monte_carlo(design, int(mc_runs), scenario.t_final, threads * processes)
     single = "vm" if backend == "auto" else backend

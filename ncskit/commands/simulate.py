@@ -49,7 +49,7 @@ def run(args) -> int:
     scenario = named_scenario(design, args.scenario, args.t_final, args.seed)
     scenario.check(design)
     # refuse work that does not fit before anything is built or allocated
-    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION)
+    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
     if args.mc:
         check_monte_carlo(design, args.mc, scenario.t_final, args.threads * args.processes)
     out = OutputDir(args.out, overwrite=args.force)
