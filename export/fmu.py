@@ -362,6 +362,7 @@ def export_fmu(design, out, *, certificate=None, compute_certificate: bool = Tru
     if path.exists() and (path.is_dir() or not _is_ncskit_fmu(path)) and not force:
         raise FileExistsError(f"{str(path)!r} exists and was not written by ncskit; refusing to overwrite it "
                               "(use --force)")
+    path.parent.mkdir(parents=True, exist_ok=True)  # a folder that cannot be made fails before the build
     compiler = cc or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if not compiler or not shutil.which(compiler):
         raise ValueError("export-fmu: no C compiler found (set CC, or apt-get install gcc) to build the binary")
@@ -396,7 +397,6 @@ def export_fmu(design, out, *, certificate=None, compute_certificate: bool = Tru
             "VARIABLES": "\n".join(v.xml() for v in variables),
             "OUTPUTS": "\n".join(f'      <Unknown index="{i}" dependencies=""/>' for i in outputs),
         })
-        path.parent.mkdir(parents=True, exist_ok=True)
         fd, partial = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
         os.close(fd)
         partial = Path(partial)

@@ -49,6 +49,8 @@ def run(args) -> int:
     design = load_design(args.design)
     given = Certificate.load(args.verify, design=design) if args.verify else None
     out = None
+    if args.json is not None and not args.json.strip():
+        raise ValueError("--json '': give the name of the file to write")
     if args.json:
         target = Path(args.json)
         if target.is_dir():
