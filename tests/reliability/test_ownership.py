@@ -226,3 +226,19 @@ def test_the_default_cache_is_per_user_and_private(tmp_path, monkeypatch):
     build(None, "ncs_default")
     directory = tmp_path / "home-cache" / "compiled"
     assert oct(directory.stat().st_mode & 0o777) == "0o700"
+
+
+# a forged certificate: edited and its digest recomputed ----------------------------------------------------
+def test_verify_catches_a_forged_certificate(tmp_path, cert_text):
+    from ncskit.verification import Certificate
+
+    forged = Certificate.from_json(cert_text)
+    forged.radii["tracking"] = 1e-3  # tighter than certify proves, with a fresh digest
+    path = tmp_path / "forged.json"
+    path.write_text(forged.to_json())
+    Certificate.load(path)  # a recomputed digest passes the integrity check: only re-running the checks can tell
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        status = main(["certify", str(PENDULUM), "--starts", "2", "--verify", str(path)])
+    assert status == 1 and "DIFFERS" in out.getvalue() and "radii.tracking" in out.getvalue(), out.getvalue()
