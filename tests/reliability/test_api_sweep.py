@@ -110,3 +110,19 @@ def test_old_certificate_format_loads_with_a_warning(tmp_path, cert_text):
 def test_certificate_round_trip_keeps_its_digest(cert_text):
     again = Certificate.from_json(cert_text).to_json()
     assert again == cert_text
+
+
+@pytest.mark.parametrize("errno_,reason", [(13, "permission denied"), (5, "cannot be read")])
+def test_a_file_that_cannot_be_opened_is_named(errno_, reason, tmp_path, monkeypatch):
+    """chmod 000 stops nobody when the tests run as root: the refusal of open() is simulated."""
+    from ncskit.design import input_file
+
+    path = tmp_path / "locked.toml"
+    path.write_text("x = 1")
+
+    def refuse(*args, **kwargs):
+        raise OSError(errno_, "refused", str(path))
+
+    monkeypatch.setattr(input_file, "open", refuse, raising=False)
+    one_line_value_error(lambda: load_design(path), ("locked.toml", reason))
+    one_line_value_error(lambda: Certificate.load(path), ("locked.toml", reason))
