@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _options(parser: argparse.ArgumentParser) -> None:
-    """The options every command takes: ``--debug`` and ``--max-memory``."""
+    """The options every command takes: ``--debug``, ``--max-memory`` and ``--max-time``."""
     parser.add_argument("--debug", action="store_true", help="on an error, show the Python traceback too")
     parser.add_argument("--max-memory", metavar="SIZE", default=None,
                         help="memory budget for the work a command plans (e.g. 4G; default "
@@ -70,11 +70,10 @@ def error_line(exc: BaseException) -> tuple[str, int]:
     if isinstance(exc, ValueError) and not isinstance(exc, UnicodeError):
         return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__, 2
     if isinstance(exc, OSError):
+        if not exc.strerror:  # raised with a message of its own (OutputDir's refusals)
+            return str(exc) or type(exc).__name__, 2
         where = f"{str(exc.filename)!r}: " if exc.filename else ""
-        if isinstance(exc, FileExistsError) and not exc.filename:
-            return str(exc), 2
-        reason = (exc.strerror or str(exc) or type(exc).__name__).lower()
-        return f"{where}{reason}", 2
+        return f"{where}{exc.strerror.lower()}", 2
     if isinstance(exc, MemoryError):
         return ("out of memory: the work asked for does not fit in this machine's memory; make the design, "
                 "the horizon (--t-final) or --mc smaller"), 2
