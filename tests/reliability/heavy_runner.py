@@ -1,6 +1,7 @@
 """Run command lines of the sweep in one interpreter under a memory and a time limit; print JSON results.
 
-``python heavy_runner.py CASES.json`` reads ``[{"name", "argv", "cwd"}, ...]``. After importing ncskit it
+``python heavy_runner.py CASES.json`` reads ``[{"name", "argv", "cwd"}, ...]``. After importing ncskit (every
+layer and command) it
 limits its own address space to what it uses then plus ``LIMIT_BYTES`` (so the limit measures the work, not
 the libraries), and runs each command line with ``ncskit.cli.main`` under a ``TIME_LIMIT``-second alarm. A
 command that hits either limit is reported as such instead of finishing; one JSON object per case is printed:
@@ -29,7 +30,15 @@ def _alarm(signum, frame):
 
 
 def main(path: str) -> None:
+    import importlib
+
+    from ncskit.cli import COMMANDS
     from ncskit.cli import main as ncskit_main
+
+    # every library a command loads is loaded before the limits: they measure the work, not the imports
+    for name in ("ncskit.design", "ncskit.verification", "ncskit.simulation", "ncskit.export", "ncskit.export.fmu",
+                 *(f"ncskit.commands.{c}" for c in COMMANDS)):
+        importlib.import_module(name)
 
     page = resource.getpagesize()
     with open("/proc/self/statm") as fh:
