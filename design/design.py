@@ -13,6 +13,7 @@ import tomli_w
 
 from .basis import RBFBasis
 from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
+from .input_file import read_input_text
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
 from .plant import Plant
@@ -232,7 +233,12 @@ class Design:
     @cached_property
     def gains(self) -> ObserverGains:
         """The observer gains (L, A_o, b0, the filter 1/N(s)) from A_s, N(s) and alpha0."""
-        return design_observer(self.companion.poly, self.observer.filter_roots, self.observer.alpha0)
+        try:
+            return design_observer(self.companion.poly, self.observer.filter_roots, self.observer.alpha0)
+        except (np.linalg.LinAlgError, OverflowError, FloatingPointError) as exc:
+            raise ValueError(f"observer: alpha0 = {self.observer.alpha0!r}, filter_roots = "
+                             f"{list(self.observer.filter_roots)!r}: the observer gains cannot be computed "
+                             f"({exc})") from None
 
     @property
     def regressor_size(self) -> int:
@@ -296,7 +302,9 @@ class Design:
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"design file: not valid TOML ({exc})") from None
+            raise ValueError(f"{source}: not valid TOML ({exc})") from None
+        except RecursionError:
+            raise ValueError(f"{source}: not valid TOML (values nested too deeply)") from None
         data.setdefault("format", DESIGN_FORMAT)
         return cls.from_dict(data, source)
 
@@ -323,10 +331,7 @@ def load_design(path) -> Design:
     >>> load_design(save_design(pendulum_design(), path)) == pendulum_design()
     True
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"design file {str(path)!r}: no such file")
-    return Design.from_toml(path.read_text(), str(path))
+    return Design.from_toml(read_input_text(path, "design file"), str(path))
 
 
 def save_design(design: Design, path, overwrite: bool = False) -> Path:

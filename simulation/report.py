@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ncskit.design.budget import COPIES_PER_SIMULATION, check_monte_carlo, check_simulation
 from ncskit.design.predictors import predictor_kind, predictor_kinds
 
 from .baselines import BaselineRun, baseline_table, run_baselines
@@ -341,25 +342,22 @@ class SimulationReport:
         list of Path
             The files written, in that order.
         """
-        from .plots import plot_comparison, plot_mc_envelope, plot_run
+        from .plots import plot_comparison, plot_mc_envelope, plot_run, write_output
 
         step = self.step
         written = []
         if self.monte_carlo is not None:
             radii = {k: float(v) for k, v in step.certificate.radii.items()}
             written += plot_mc_envelope(self.monte_carlo, out, radii)
-        npz = out.claim("trajectories.npz")
-        np.savez_compressed(npz, **self.arrays())
-        written.append(npz)
+        arrays = self.arrays()
+        written.append(write_output(out, "trajectories.npz", lambda p: np.savez_compressed(p, **arrays)))
         written += plot_run(step.trajectory, out, "run", step.validation)
         written += plot_comparison(self.baselines.trajectories, out, "baselines", formats=("png", "pdf"))
         if step.validation is not None:
-            path = out.claim("validation.json")
-            path.write_text(json.dumps(step.validation.to_dict(), indent=1, default=float))
-            written.append(path)
-        path = out.claim("summary.md")
-        path.write_text(self.summary_markdown([p.name for p in written]))
-        written.append(path)
+            text = json.dumps(step.validation.to_dict(), indent=1, default=float)
+            written.append(write_output(out, "validation.json", lambda p: p.write_text(text)))
+        summary = self.summary_markdown([p.name for p in written])
+        written.append(write_output(out, "summary.md", lambda p: p.write_text(summary)))
         return written
 
 
@@ -402,8 +400,15 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
         raise ValueError(f"backend = {backend!r}: must be 'auto' or one of {list(BACKENDS)}")
     if int(mc_runs) != mc_runs or mc_runs < 0:
         raise ValueError(f"mc_runs = {mc_runs!r}: the number of Monte Carlo runs must be an integer >= 0")
+    for name, value in (("threads", threads), ("processes", processes)):
+        if isinstance(value, bool) or int(value) != value or value < 1:
+            raise ValueError(f"{name} = {value!r}: need an integer >= 1")
     scenario = scenario_from_design(design) if scenario is None else scenario
     scenario.check(design)
+    # every run this report holds, and the Monte Carlo, are checked against the budget before any starts
+    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
+    if mc_runs:
+        check_monte_carlo(design, int(mc_runs), scenario.t_final, threads * processes)
     single = "vm" if backend == "auto" else backend
     step = validation_step(design, certificate, scenario=scenario, backend=single)
     base = run_baselines(design, scenario, backend=single, progress=progress)
