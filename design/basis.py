@@ -1,9 +1,11 @@
-"""Gaussian RBF basis of eqs. (6)-(8), with per-coordinate widths.
+"""Gaussian RBF basis of eqs. (6)-(8), with per-coordinate widths, optionally normalized.
 
-``Phi_i(x) = exp(-sum_j (x_j - mu_ij)^2 / (2 eta_j^2))``. With equal widths this is eq. (7).
+``Phi_i(x) = exp(-sum_j (x_j - mu_ij)^2 / (2 eta_j^2))``. With equal widths this is eq. (7). The normalized
+basis (``normalized=True``) is ``Phi_i(x) / sum_j Phi_j(x)``: its values sum to 1 at every x.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -30,6 +32,8 @@ class RBFBasis:
     grid_shape : tuple of int, optional
         Set when the centres form a tensor grid (``RBFBasis.grid``); enables the separable,
         tighter Lipschitz bound.
+    normalized : bool
+        Divide every Gaussian by the sum of all of them.
 
     Examples
     --------
@@ -41,6 +45,7 @@ class RBFBasis:
     centers: np.ndarray
     widths: np.ndarray
     grid_shape: tuple[int, ...] | None = None
+    normalized: bool = False
 
     def __post_init__(self):
         c = require_finite("basis.centers", self.centers)
@@ -59,7 +64,7 @@ class RBFBasis:
         object.__setattr__(self, "widths", w)
 
     @classmethod
-    def grid(cls, lo, hi, points_per_dim, widths) -> "RBFBasis":
+    def grid(cls, lo, hi, points_per_dim, widths, normalized: bool = False) -> "RBFBasis":
         """A basis with its centres on a tensor grid over the box ``[lo, hi]`` (endpoints included).
 
         Parameters
@@ -70,6 +75,8 @@ class RBFBasis:
             Centres per coordinate (a single one sits in the middle).
         widths : array_like
             Width of the Gaussians per coordinate.
+        normalized : bool
+            The normalized basis.
 
         Returns
         -------
@@ -86,7 +93,7 @@ class RBFBasis:
         axes = [np.linspace(l, h, int(p)) if p > 1 else np.array([(l + h) / 2]) for l, h, p in zip(lo, hi, pts)]
         mesh = np.meshgrid(*axes, indexing="ij")
         centers = np.stack([m.ravel() for m in mesh], axis=1)
-        return cls(centers, np.asarray(widths, dtype=float), tuple(int(p) for p in pts))
+        return cls(centers, np.asarray(widths, dtype=float), tuple(int(p) for p in pts), bool(normalized))
 
     @property
     def size(self) -> int:
@@ -115,11 +122,10 @@ class RBFBasis:
                 raise ValueError(f"basis input has length {x.shape[0]}, basis dimension is {self.dim}")
             if self.grid_shape is not None:
                 return self._phi_grid(x)
-            out = []
-            for mu in self.centers:
-                z = (x - ca.DM(mu)) / ca.DM(self.widths)
-                out.append(ca.exp(-0.5 * ca.sumsqr(z)))
-            return ca.vertcat(*out)
+            q = [0.5 * ca.sumsqr((x - ca.DM(mu)) / ca.DM(self.widths)) for mu in self.centers]
+            if not self.normalized:
+                return ca.vertcat(*[ca.exp(-qi) for qi in q])
+            return _normalized_exps(q)
         return self.phi_numpy(x)
 
     def _phi_grid(self, x):
@@ -129,7 +135,10 @@ class RBFBasis:
         if self._ratio_axes is not None:
             base, powers = self._ratio_parts(x)
             factors = [[q * r for q, r in zip(Q, pw)] for Q, pw in zip(self._ratio_constants, powers)]
-            factors[0] = [base * f for f in factors[0]]
+            if self.normalized:  # B cancels: each axis' factors divided by their sum
+                factors = [[f / total for f in fs] for fs, total in zip(factors, self._axis_sums(powers))]
+            else:
+                factors[0] = [base * f for f in factors[0]]
         else:
             factors = self._axis_factor_lists(x)
         out = []
@@ -141,12 +150,16 @@ class RBFBasis:
         return ca.vertcat(*out)
 
     def _axis_factor_lists(self, x) -> list:
+        """The 1-D factors of every axis; for the normalized basis each axis' factors divided by their sum."""
         axes = _grid_axes(self.centers, self.grid_shape)
+        if self.normalized:
+            return [_normalized_exps([0.5 * ((x[j] - c) / eta) ** 2 for c in axis])
+                    for j, (axis, eta) in enumerate(zip(axes, self.widths))]
         return [_axis_factors(x[j], axis, self.widths[j]) for j, axis in enumerate(axes)]
 
     @cached_property
     def _ratio_axes(self):
-        """Per axis (c_0, eta, delta, S) when every axis admits the ratio form, else None.
+        """Per axis (c_0, eta, delta, S, z_clamp) when every axis admits the ratio form, else None.
 
         The ratio form: with z_j = (x_j - c_0j)/eta_j (widths from the first centre), delta_j the
         centre spacing and S_j the span in widths,
@@ -159,16 +172,30 @@ class RBFBasis:
         the form is used when those products stay below exp(600). Where the clamp acts, B is below
         exp(-(S_j + 40)^2/2) and the product, like every true Phi_i, is 0 to double precision.
         B is computed from the unclamped z, so a NaN input gives NaN.
+
+        The normalized basis divides the contraction by the product of the per-axis sums of Q_j[i] r_j^i
+        (B cancels). There the clamp must not change the ratios that matter: it sits at the largest z_j
+        with (p_j - 1)(delta_j z_j - delta_j^2/2) <= 600/q - log p_j (q axes: no product of powers over
+        the axes, times weights up to exp(100), overflows), and the form is used when there the
+        next-to-last factor is below exp(-45) of the last, i.e. delta_j (z_clamp - S_j) >= 45: beyond
+        the clamp every ratio is already 1 or 0 in double.
         """
         if self.grid_shape is None:
             return None
         out = []
-        for axis, eta in zip(_grid_axes(self.centers, self.grid_shape), self.widths):
+        for axis, eta, p in zip(_grid_axes(self.centers, self.grid_shape), self.widths, self.grid_shape):
             u = _uniform_axis(axis, eta)
             if u is None:
                 return None
-            out.append((float(axis[0]), float(eta), u[0], u[1]))
-        if sum(S * (S + _Z_CLAMP) for *_, S in out) >= 600.0:
+            delta, span = u
+            if self.normalized:
+                z_clamp = ((600.0 / len(self.grid_shape) - math.log(p)) / (p - 1) + 0.5 * delta * delta) / delta
+                if delta * (z_clamp - span) < 45.0:
+                    return None
+            else:
+                z_clamp = span + _Z_CLAMP
+            out.append((float(axis[0]), float(eta), delta, span, z_clamp))
+        if not self.normalized and sum(S * (S + _Z_CLAMP) for *_, S, _ in out) >= 600.0:
             return None
         return tuple(out)
 
@@ -176,20 +203,29 @@ class RBFBasis:
     def _ratio_constants(self) -> list:
         """Q_j[i] = exp(-i (i - 1) delta_j^2 / 2) per axis (the ratio form of ``_ratio_axes``)."""
         return [[float(np.exp(-0.5 * i * (i - 1) * delta * delta)) for i in range(p)]
-                for (_, _, delta, _), p in zip(self._ratio_axes, self.grid_shape)]
+                for (_, _, delta, _, _), p in zip(self._ratio_axes, self.grid_shape)]
 
     def _ratio_parts(self, x):
-        """``(B, [[r_j^0, r_j^1, ...] per axis])`` of the ratio form (``_ratio_axes``)."""
+        """``(B, [[r_j^0, r_j^1, ...] per axis])`` of the ratio form (``_ratio_axes``); B is None for the
+        normalized basis, where it cancels."""
         zs, powers = [], []
-        for j, ((c0, eta, delta, span), p) in enumerate(zip(self._ratio_axes, self.grid_shape)):
+        for j, ((c0, eta, delta, span, z_clamp), p) in enumerate(zip(self._ratio_axes, self.grid_shape)):
             zs.append((x[j] - c0) * (1.0 / eta))
             # r_j = exp(a x_j - b) with the clamp on x_j: the shortest path into exp (the loop step
-            # is latency-bound along its RK4 stages); fmin drops a NaN here, B below keeps it
+            # is latency-bound along its RK4 stages); fmin drops a NaN here, B below keeps it. Without B
+            # (normalized) the clamp is an if_else, which lets a NaN through.
             a = delta / eta
-            x_hi = c0 + eta * (span + _Z_CLAMP)
-            r = ca.exp(a * ca.fmin(x[j], x_hi) - (a * c0 + 0.5 * delta * delta))
+            x_hi = c0 + eta * z_clamp
+            xc = ca.if_else(x[j] > x_hi, x_hi, x[j]) if self.normalized else ca.fmin(x[j], x_hi)
+            r = ca.exp(a * xc - (a * c0 + 0.5 * delta * delta))
             powers.append(_powers(r, p))
+        if self.normalized:
+            return None, powers
         return ca.exp(-0.5 * _tree_sum([z * z for z in zs])), powers
+
+    def _axis_sums(self, powers) -> list:
+        """sum_i Q_j[i] r_j^i per axis: the ratio form's per-axis sums, whose product is sum_i Phi_i / B."""
+        return [_tree_sum([q * r for q, r in zip(Q, pw)]) for Q, pw in zip(self._ratio_constants, powers)]
 
     def fold_weights(self, weights):
         """Weights with the constants Q of the ratio form folded in, for ``weighted_sum(..., folded=True)``.
@@ -221,8 +257,9 @@ class RBFBasis:
         the last axis, then of the one before, and so on: for the 7 x 5 pendulum basis 42
         multiply-adds instead of 35 products plus a 35-term dot product. In the ratio form
         (``_ratio_axes``) the factors are powers of r_j (1 + q exp calls, 3 for the pendulum), the
-        constants Q sit in the weights (``fold_weights``) and B multiplies the contracted sum.
-        The value equals ``weights @ Phi`` to rounding. Off a grid, or for numbers, it is the plain
+        constants Q sit in the weights (``fold_weights``) and B multiplies the contracted sum; for the
+        normalized basis B cancels and the sum is divided by the product of the per-axis sums
+        sum_i Q_j[i] r_j^i (the sum of all Gaussians over B). The value equals ``weights @ Phi`` to rounding. Off a grid, or for numbers, it is the plain
         dot product.
 
         Parameters
@@ -253,6 +290,12 @@ class RBFBasis:
             base, factors = self._ratio_parts(x)
             if not folded:
                 weights = self.fold_weights(weights)
+            if self.normalized:
+                # the sum of the Gaussians is B prod_j sum_i Q_j[i] r_j^i: B cancels, the product divides
+                sums = self._axis_sums(factors)
+                base = 1.0 / sums[0]
+                for total in sums[1:]:
+                    base = base / total
         else:
             factors = self._axis_factor_lists(x)
         # contract the first axis first and the last axis last: in the companion-form models the last
@@ -280,7 +323,17 @@ class RBFBasis:
         """
         x = np.asarray(x, dtype=float)
         z = (x[..., None, :] - self.centers) / self.widths
-        return np.exp(-0.5 * np.sum(z * z, axis=-1))
+        q = 0.5 * np.sum(z * z, axis=-1)
+        if not self.normalized:
+            return np.exp(-q)
+        # exp(-(q_i - q_k)) / sum_j exp(-(q_j - q_k)) for the nearest centre k: nothing underflows, and the
+        # differences, in the factored form 0.5 sum (c_k - c_i)(2 x - c_i - c_k) / eta^2, keep their precision
+        # far from the centres (q_i - q_k computed from q would lose eps q)
+        c_k = self.centers[np.argmin(q, axis=-1)][..., None, :]
+        diff = 0.5 * np.sum((c_k - self.centers) * (2 * x[..., None, :] - self.centers - c_k) / self.widths**2,
+                            axis=-1)
+        g = np.exp(-diff)
+        return g / np.sum(g, axis=-1, keepdims=True)
 
     def jacobian_numpy(self, x) -> np.ndarray:
         """The Jacobian dPhi/dx at a numeric point.
@@ -296,8 +349,11 @@ class RBFBasis:
             Shape (l, q).
         """
         x = np.asarray(x, dtype=float)
+        phi = self.phi_numpy(x)
+        if self.normalized:  # dPhi_i/dx_j = Phi_i (c_ij - sum_k Phi_k c_kj) / eta_j^2
+            return phi[:, None] * (self.centers - phi @ self.centers) / self.widths**2
         diff = x - self.centers
-        return -(self.phi_numpy(x)[:, None]) * diff / self.widths**2
+        return -(phi[:, None]) * diff / self.widths**2
 
     @cached_property
     def phi_function(self) -> ca.Function:
@@ -308,8 +364,15 @@ class RBFBasis:
     # Lipschitz bounds ------------------------------------------------------------------------------
     @property
     def lipschitz_per_node(self) -> float:
-        """sup_x ||dPhi_i/dx|| = e^{-1/2} / eta_min for every node."""
+        """sup_x ||dPhi_i/dx||: e^{-1/2} / eta_min for every node; for the normalized basis the bound
+        sqrt(sum_j span_j^2 / eta_j^4) (span_j the extent of the centres along coordinate j)."""
+        if self.normalized:
+            return float(np.sqrt(np.sum(self._spans**2 / self.widths**4)) * (1 + 1e-12))
         return _EXP_HALF / float(np.min(self.widths))
+
+    @property
+    def _spans(self) -> np.ndarray:
+        return np.ptp(self.centers, axis=0)
 
     @cached_property
     def lipschitz(self) -> float:
@@ -324,7 +387,14 @@ class RBFBasis:
 
         and each 1-D supremum is bounded by dense sampling plus a derivative margin. Otherwise
         the node-wise bound ``sqrt(l) e^{-1/2}/eta_min`` is used.
+
+        For the normalized basis, dPhi_i/dx_j = Phi_i (c_ij - E c_j) / eta_j^2 with E the mean under the
+        weights Phi (which sum to 1), so with Phi_i^2 <= Phi_i,
+        ``||J||_F^2 <= sum_j Var_Phi(c_j) / eta_j^4 <= sum_j span_j^2 / (4 eta_j^4)`` (Popoviciu's bound on
+        the variance of a distribution on an interval of length span_j), on or off a grid.
         """
+        if self.normalized:
+            return float(np.sqrt(np.sum(self._spans**2 / (4.0 * self.widths**4))) * (1 + 1e-12))
         if self.grid_shape is None:
             return float(np.sqrt(self.size) * self.lipschitz_per_node)
         axes = _grid_axes(self.centers, self.grid_shape)
@@ -404,6 +474,16 @@ def _axis_factors(xj, axis: np.ndarray, eta: float) -> list:
     delta, span = u
     z0 = _clamped_z(xj, float(c[0]), eta, span)
     return _ratio_chain(z0, delta, c.size, ca.exp(-0.5 * z0 * z0))
+
+
+def _normalized_exps(exponents: list):
+    """exp(-q_i) / sum_j exp(-q_j), each exponent shifted by the smallest (the ratio is exact, the sum >= 1)."""
+    low = exponents[0]
+    for q in exponents[1:]:
+        low = ca.fmin(low, q)
+    e = [ca.exp(low - q) for q in exponents]
+    total = _tree_sum(list(e))
+    return ca.vertcat(*[v / total for v in e]) if len(e) > 1 else ca.vertcat(e[0] / total)
 
 
 def _tree_sum(terms: list):

@@ -127,3 +127,94 @@ def test_weighted_sum_equals_dot_product(points, widths):
     assert basis.weighted_sum(np.arange(basis.size), np.zeros(q)) == pytest.approx(np.arange(basis.size) @ basis.phi_numpy(np.zeros(q)))
     with pytest.raises(ValueError, match="basis size"):
         basis.weighted_sum(ca.SX.sym("w", basis.size + 1), x)
+
+
+NORMALIZED_CASES = [([7, 5], [0.5, 1.5]), ([3, 3, 3], [0.7, 0.7, 1.0]), ([9], [0.1]), ([2, 4], [0.5, 0.5]),
+                    ([7, 5], [0.05, 0.1])]
+
+
+def _direct_normalized(basis, p):
+    """Phi_i / sum_j Phi_j from the definition, as exp(-(q_i - q_k)) / sum exp(-(q_j - q_k)) over the nearest
+    centre k (no 0/0), q_i - q_k = 0.5 sum (c_k - c_i)(2 p - c_i - c_k) / eta^2 to full precision."""
+    c = basis.centers
+    k = np.argmin(np.sum(((p - c) / basis.widths) ** 2, axis=1))
+    diff = 0.5 * np.sum((c[k] - c) * (2 * p - c - c[k]) / basis.widths**2, axis=1)
+    e = np.exp(-diff)
+    return e / e.sum()
+
+
+@pytest.mark.parametrize("points,widths", NORMALIZED_CASES)
+def test_normalized_basis_matches_a_direct_evaluation(points, widths):
+    """The normalized basis keeps the grid's fast forms (ratio form with the base cancelled, per-axis sums) and
+    equals Phi / sum(Phi), for Phi, W^T Phi and the numbers; it sums to 1, far out too, and a NaN stays NaN."""
+    assert (RBFBasis.grid([-1.0] * len(points), [1.0] * len(points), points, widths, normalized=True)._ratio_axes
+            is not None) == ((points, widths) in (([7, 5], [0.5, 1.5]), ([3, 3, 3], [0.7, 0.7, 1.0])))
+    q = len(points)
+    basis = RBFBasis.grid([-1.0] * q, [1.0] * q, points, widths, normalized=True)
+    plain = RBFBasis.grid([-1.0] * q, [1.0] * q, points, widths)
+    x = ca.SX.sym("x", q)
+    W = ca.SX.sym("W", basis.size)
+    F = ca.Function("phi", [x], [basis.phi(x)])
+    S = ca.Function("ws", [x, W], [basis.weighted_sum(W, x)])
+    folded = ca.Function("wsf", [x, W], [basis.weighted_sum(basis.fold_weights(W), x, folded=True)])
+    rng = np.random.default_rng(5)
+    for scale in (0.5, 2.0, 10.0, 100.0):
+        for p in rng.uniform(-scale, scale, size=(60, q)):
+            exact = _direct_normalized(basis, p)
+            got = np.array(F(p)).ravel()
+            # the values sum to 1: far out, where the clamp of the ratio form acts, the entries that differ
+            # relatively are below 1e-20 of the sum
+            np.testing.assert_allclose(got, exact, rtol=1e-12, atol=1e-20)
+            np.testing.assert_allclose(basis.phi_numpy(p), exact, rtol=1e-13, atol=1e-300)
+            if scale <= 2.0:  # where the plain Gaussians do not underflow, the definition itself
+                g = plain.phi_numpy(p)
+                np.testing.assert_allclose(basis.phi_numpy(p), g / g.sum(), rtol=1e-12, atol=1e-15)
+            w = rng.normal(size=basis.size) * 1e3
+            size = np.abs(w) @ exact
+            assert abs(float(S(p, w)) - w @ exact) <= 2e-13 * size + 1e-300
+            assert abs(float(folded(p, w)) - w @ exact) <= 2e-13 * size + 1e-300
+            assert abs(got.sum() - 1.0) <= 1e-13
+    for bad in (np.inf, -np.inf, 1e308, -1e308):
+        # the weights of 1 sum to 1; off the ratio form (per-axis exps) an overflowing input gives NaN
+        value = float(S(np.full(q, bad), np.ones(basis.size)))
+        if basis._ratio_axes is not None:
+            assert abs(value - 1.0) <= 1e-13
+        else:
+            assert np.isnan(value) or abs(value - 1.0) <= 1e-13
+    assert np.isnan(float(S(np.full(q, np.nan), np.ones(basis.size))))
+    assert np.all(np.isnan(np.array(F(np.full(q, np.nan))).ravel()))
+
+
+def test_normalized_basis_off_a_grid():
+    centers = np.array([[0.0, 0.0], [0.5, -0.3], [-0.7, 0.9]])
+    basis = RBFBasis(centers, np.array([0.4, 0.6]), normalized=True)
+    x = ca.SX.sym("x", 2)
+    F = ca.Function("phi", [x], [basis.phi(x)])
+    for p in ([0.1, 0.2], [30.0, -40.0], [-0.5, 0.5]):
+        np.testing.assert_allclose(np.array(F(p)).ravel(), _direct_normalized(basis, np.array(p)), rtol=1e-12)
+
+
+@pytest.mark.parametrize("points,widths,lo,hi", [
+    ([7, 5], [0.5, 1.5], [-0.6, -1.5], [0.6, 1.5]),
+    ([3, 3, 3], [0.7, 0.7, 1.0], [-1.0, -1.0, -1.5], [1.0, 1.0, 1.5]),
+    ([7], [0.2], [-1.0], [1.0]),
+])
+def test_normalized_jacobian_and_its_lipschitz_bound(points, widths, lo, hi):
+    """jacobian_numpy of the normalized basis equals finite differences; the Popoviciu bound holds."""
+    basis = RBFBasis.grid(lo, hi, points, widths, normalized=True)
+    rng = np.random.default_rng(4)
+    wide_lo = np.array(lo) - 3 * np.array(widths)
+    wide_hi = np.array(hi) + 3 * np.array(widths)
+    worst = 0.0
+    for p in rng.uniform(wide_lo, wide_hi, size=(3000, basis.dim)):
+        J = basis.jacobian_numpy(p)
+        worst = max(worst, np.linalg.norm(J, 2))
+    for p in rng.uniform(wide_lo, wide_hi, size=(20, basis.dim)):
+        J = basis.jacobian_numpy(p)
+        eps = 1e-6
+        fd = np.stack([(basis.phi_numpy(p + eps * e) - basis.phi_numpy(p - eps * e)) / (2 * eps)
+                       for e in np.eye(basis.dim)], axis=1)
+        np.testing.assert_allclose(J, fd, atol=1e-6 * max(1.0, np.abs(J).max()))
+    assert basis.lipschitz >= worst
+    assert basis.lipschitz_per_node >= max(np.max(np.linalg.norm(basis.jacobian_numpy(p), axis=1))
+                                           for p in rng.uniform(wide_lo, wide_hi, size=(500, basis.dim)))
