@@ -5,8 +5,9 @@ The public API, by concept:
 - the design: ``Design``, ``load_design``, ``save_design``, the settings of each section, the file
   format (``DESIGN_FORMAT``, ``DesignFormatWarning``) and the shipped ``*_design()`` benchmarks;
 - plants: ``Plant``, ``Box``, ``register_plant``, ``build_plant``, ``registered_plants``;
-- the parts derived from a design: ``RBFBasis``, ``ObserverGains``, ``design_observer``, the models
-  ``NNModel``, ``TrueModel``, ``regressor`` and the integrator ``rk4``;
+- the parts derived from a design: ``RBFBasis``, ``ObserverGains``, ``design_observer``, the extended observer
+  ``ExtendedObserverGains``, ``design_extended_observer``, the reference shaping ``ReferenceShaping``,
+  ``reference_shaping``, the models ``NNModel``, ``TrueModel``, ``regressor`` and the integrator ``rk4``;
 - predictors: ``PredictorKind``, ``PredictorStep`` and the registry functions;
 - the loop as CasADi Functions: ``controller_step``, ``plant_step``, ``loop_step``, ``loop_rollout``
   (``LoopRollout``) and their states ``initial_controller_state``, ``initial_loop_state``;
@@ -35,6 +36,7 @@ from .closed_loop import (
     plant_step,
 )
 from .design import Design, load_design, save_design
+from .extended_observer import ExtendedObserverGains, design_extended_observer
 from .file_format import DESIGN_FORMAT, DesignFormatWarning
 from .layout import Layout, aux_layout, diag_layout, weight_layout
 from .model import NNModel, TrueModel, regressor, rk4
@@ -62,6 +64,7 @@ from .settings import (
     ScenarioSettings,
     TimingSettings,
 )
+from .shaping import ReferenceShaping, reference_shaping
 from .signals import Disturbance
 
 __all__ = [
@@ -96,6 +99,10 @@ __all__ = [
     "RBFBasis",
     "ObserverGains",
     "design_observer",
+    "ExtendedObserverGains",
+    "design_extended_observer",
+    "ReferenceShaping",
+    "reference_shaping",
     "NNModel",
     "TrueModel",
     "regressor",

@@ -108,7 +108,7 @@ def pendulum_design():
         {
             "plant": {"name": "pendulum", "u_max": 15.0, "b_d": 0.1, "omega_lo": [-0.6, -1.5], "omega_hi": [0.6, 1.5],
                       "params": {"g_a": 9.8, "m_c": 1.0, "m": 0.1, "l": 0.5, "g_d": 2.0, "g0": 1.15}},
-            "timing": {"h": 0.001, "T": 0.05, "rk4_substeps": 1},
+            "timing": {"h": 0.001, "T": 0.05, "rk4_substeps": 1, "startup": "fill"},
             "companion": {"poles": [-0.1, -0.1]},
             "basis": {"lo": [-0.6, -1.5], "hi": [0.6, 1.5], "points": [7, 5], "widths": [0.5, 1.5]},
             "observer": {"filter_roots": [-100.0], "alpha0": 200.0},
@@ -116,7 +116,7 @@ def pendulum_design():
                            "rho": 0.005, "prior": PENDULUM_PRIOR},
             # 5 blocks of 20 ms over the 2T = 100 ms horizon: max|e| 0.00401 vs 0.00400 with 20 and
             # 0.00400 with 100 (bench/RESULTS.md, Tracking), at a quarter of the rollout's cost
-            "predictor": {"kind": "rollout", "blocks": 5},
+            "predictor": {"kind": "rollout", "block": 20},
             "controller": {"lam": [10.0], "k": 10.0, "g_lo": 0.5},
             "reference": {"amplitude": math.pi / 30, "omega": 1.0},
             "scenario": {"t_final": 20.0, "x0": [0.05, 0.0], "xhat0": [0.05, 0.0], "disturbance": "sine",
@@ -161,13 +161,13 @@ def van_der_pol_design():
         {
             "plant": {"name": "van_der_pol", "u_max": 30.0, "b_d": 0.1, "omega_lo": [-1.5, -2.0], "omega_hi": [1.5, 2.0],
                       "params": {"mu": 1.0, "beta": 0.3, "g_d": 1.35, "g0": 1.0}},
-            "timing": {"h": 0.001, "T": 0.02, "rk4_substeps": 1},
+            "timing": {"h": 0.001, "T": 0.02, "rk4_substeps": 1, "startup": "fill"},
             "companion": {"poles": [-0.1, -0.1]},
             "basis": {"lo": [-1.5, -2.0], "hi": [1.5, 2.0], "points": [5, 5], "widths": [0.75, 1.0]},
             "observer": {"filter_roots": [-20.0], "alpha0": 40.0},
             "adaptation": {"learn": "f_only", "g_c": 1.03, "gamma": 1e5, "sigma": 1e-5, "projection": "box", "rho": 50.0,
                            "prior": VAN_DER_POL_PRIOR},
-            "predictor": {"kind": "rollout", "blocks": 20},
+            "predictor": {"kind": "rollout", "block": 2},
             "controller": {"lam": [5.0], "k": 5.0, "g_lo": 0.5},
             "reference": {"amplitude": 0.5, "omega": 1.0},
             "scenario": {"t_final": 20.0, "x0": [0.2, 0.0], "xhat0": [0.0, 0.0], "disturbance": "sine",
@@ -200,12 +200,12 @@ def third_order_design():
         {
             "plant": {"name": "third_order", "u_max": 40.0, "b_d": 0.05, "omega_lo": [-1.0, -1.0, -1.5],
                       "omega_hi": [1.0, 1.0, 1.5], "params": {"a": 1.0, "b": 0.5, "c": 0.3, "g_d": 2.6, "g0": 1.4}},
-            "timing": {"h": 0.001, "T": 0.02, "rk4_substeps": 1},
+            "timing": {"h": 0.001, "T": 0.02, "rk4_substeps": 1, "startup": "fill"},
             "companion": {"poles": [-0.1, -0.1, -0.1]},
             "basis": {"lo": [-1.0, -1.0, -1.5], "hi": [1.0, 1.0, 1.5], "points": [3, 3, 3], "widths": [0.7, 0.7, 1.0]},
             "observer": {"filter_roots": [-15.0, -20.0], "alpha0": 40.0},
             "adaptation": {"learn": "f_only", "g_c": 2.48, "gamma": 2e7, "sigma": 1.5e-8, "projection": "box", "rho": 50.0},
-            "predictor": {"kind": "rollout_innovation", "blocks": 20},
+            "predictor": {"kind": "rollout_innovation", "block": 2},
             "controller": {"lam": [4.0, 4.0], "k": 4.0, "g_lo": 1.0},
             "reference": {"amplitude": 0.3, "omega": 1.0},
             "scenario": {"t_final": 20.0, "x0": [0.1, 0.0, 0.0], "xhat0": [0.0, 0.0, 0.0], "disturbance": "sine",

@@ -1,43 +1,60 @@
-"""The symbolic discrete-time closed loop as CasADi Functions (period h, T = m h).
+"""The symbolic discrete-time closed loop as CasADi Functions (period h, T_sc = m_sc h, T_ca = m_ca h).
 
-One controller step at t_k (``controller_step``), given y_m = y(t_k - T) and the reference
-r_k = (y_d, y_d', ..., y_d^(n)) at t_k::
+One controller step at t_k (``controller_step``), given y_m = y(t_k - T_sc), its validity flag valid_k and the
+reference r_k = (y_d, y_d', ..., y_d^(n)) at t_k; M = m_sc + m_ca is the prediction horizon, S the shift
+matrix, b = e_n, c = e_1, H_W(x, v) = f_hat_W(x) + g_hat_W(x) v the NN model::
 
+    (start-up, ``design.startup``: with "hold", until the first valid sample u = 0 and the state is
+     unchanged but for the input buffer; at the first one xi_hat_1 <- y_m; u = 0 and no learning until
+     control_on, settle/h steps later)
     y~     = valid * (y_m - c^T xi_hat)                               innovation
-    x_p    = predictor(xi_hat, ubuf, y~)                              estimate of x(t_k + T)
-    u      = sat_umax([-f_hat(x_p) + y_d^(n) - sum lam_i e_{c,i+1} - k s] / clip(g_hat(x_p)))
-    v      = u_{k-2m}  (= u when m = 0)                               input of xi
-    xi_hat <- RK4_h(A_s xi + b[g_c v + W^T psi(xi, v)]) + h L y~       discrete observer
-    zeta   <- zeta + h (A_N zeta + B_N psi^T)                         filter N(s)^-1, Euler
-    W      <- Proj(W + h gamma [psi_f y~ - sigma (W - W0)])           psi_f = C_N zeta
+    d_c    = clip(d_hat, -d_max, d_max)                               (disturbance estimate only; else 0)
+    x_p    = predictor(xi_hat, ubuf, y~, d_c)                         estimate of x(t_k + T_ca)
+    r      = (x_d + o, y_d^(n) + (A o)_n)                             (reference shaping only, ``design.shaping``)
+    u      = sat_umax([-f_hat(x_p) - d_c + y_d^(n) - sum lam_i e_{c,i+1} - k s] / clip(g_hat(x_p)))
+    v      = u_{k-M}  (= u when M = 0)                                input of xi
+    xi_hat <- RK4_h(x -> S x + b (H_W(x, v) + d_hat)) (xi_hat) + h L y~   discrete observer
+    d_hat  <- d_hat + h l_d y~                                        (disturbance estimate only)
+    W      <- the adaptation law (``design.adaptation_law``), zeta its filter
     ubuf   <- [u, ubuf[:-1]]
+
+Without the disturbance estimate (``observer.disturbance = "none"``) d_hat and d_c are absent and L is the
+paper's observer gain; this is the paper's controller: the observer is RK4_h(A_s xi + b[g_c v + W^T psi(xi,
+v)]) + h L y~ and the law the filtered observer error, W <- Proj(W + h gamma [psi_f y~ - sigma (W - W0)]).
+With it (``design.extended_observer``) L and l_d are the extended observer's.
 
 Predictors (``predictor.kind``) are the registered kinds of ``design.predictors``: each computes x_p
 and may keep controller-state fields of its own (the classic Smith predictor's ``zbuf``). The
 shipped ones:
 
-- ``rollout``: Z(0) = xi_hat, integrate the NN model over 2T with the stored inputs in
-  ``blocks`` blocks (each ``rk4_substeps`` RK4 steps over its r = 2m/blocks samples, with the mean input of
-  its samples), x_p = Z(2T).
+- ``rollout``: Z(0) = xi_hat, integrate the NN model (+ b d_c) over M h with the stored inputs in
+  blocks of ``predictor.block`` samples (each ``rk4_substeps`` RK4 steps over its r samples, with the mean
+  input of its samples), x_p = Z(M h).
 - ``rollout_innovation``: the same with L y~ added to the model over the whole horizon.
-- ``smith``: x_p = z_k + xi_hat - z_{k-2m}, z the delay-free NN model driven by u.
+- ``smith``: x_p = z_k + xi_hat - z_{k-M}, z the delay-free NN model driven by u.
 - ``none``: x_p = xi_hat (no delay compensation).
 - ``true_model``: oracle baseline (an oracle kind); observer, rollout and control law use the plant's own f, g
   and no weights are learned.
 
 The innovation enters after the model propagation (h L y~, not inside RK4), so that with a
 perfect model and a perfect estimate the observer reproduces the plant's RK4 step exactly.
+
+The loop (``loop_step``) has a sensor line of m_sc samples and an actuator line of m_ca samples. With
+``startup = "hold"`` the sensor line starts empty: the first m_sc controller steps get valid = 0.
 """
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 
 import casadi as ca
 import numpy as np
 
+from .adaptation_law import disturbance_step, observer_error_step, project
 from .layout import Layout, aux_layout, controller_state_layout, diag_layout, loop_state_layout
-from .model import regressor, rk4
+from .model import _e_n, rk4
 from .predictors import PredictorStep, predictor_kind
+from .startup import startup_flags
 
 __all__ = [
     "controller_layout",
@@ -91,11 +108,15 @@ def controller_layout(design) -> Layout:
     ('xi_hat', 'zeta', 'W', 'ubuf', 'zbuf')
     """
     own = predictor_kind(design.predictor.kind).state_fields(design)
-    return controller_state_layout(design.n, design.regressor_size, design.timing.m, own)
+    hold = design.timing.startup == "hold"
+    return controller_state_layout(
+        design.n, design.regressor_size, design.timing.M, own,
+        filter_states=design.adaptation.law == "observer_error", disturbance=design.observer.estimates_disturbance,
+        started=hold, age=hold and design.timing.settle_steps > 0, offset=bool(design.controller.shaping_poles))
 
 
 def loop_layout(design) -> Layout:
-    """The loop state of ``design``: plant, controller and both delay lines.
+    """The loop state of ``design``: plant, controller, both delay lines (and the sensor line's fill count).
 
     Parameters
     ----------
@@ -111,7 +132,13 @@ def loop_layout(design) -> Layout:
     >>> loop_layout(pendulum_design()).sizes[2:]
     (50, 50)
     """
-    return loop_state_layout(design.n, controller_layout(design), design.timing.m)
+    tm = design.timing
+    return loop_state_layout(design.n, controller_layout(design), tm.m_sc, tm.m_ca, _counts_fill(design))
+
+
+def _counts_fill(design) -> bool:
+    """The loop keeps ``yfilled``: the sensor line starts empty ("hold") and has slots."""
+    return design.timing.startup == "hold" and design.timing.m_sc > 0
 
 
 def _shift_in(new, line):
@@ -123,7 +150,7 @@ def _sat(x, lo, hi):
     return ca.fmin(ca.fmax(x, lo), hi)
 
 
-def _control_law(design, model, x_p, r):
+def _control_law(design, model, x_p, r, d_c=None):
     n = design.n
     ctl = design.controller
     plant = design.plant
@@ -137,70 +164,81 @@ def _control_law(design, model, x_p, r):
     shaping = 0
     for i in range(n - 1):
         shaping = shaping + ctl.lam[i] * e_c[i + 1]
-    u_raw = (-f_hat + r[n] - shaping - ctl.k * s) / g_clip
+    known = -f_hat if d_c is None else -f_hat - d_c
+    u_raw = (known + r[n] - shaping - ctl.k * s) / g_clip
     u = _sat(u_raw, -plant.u_max, plant.u_max)
     return u, u_raw, g_clip, f_hat, s
 
 
 def _build_controller_step(design) -> ca.Function:
-    n, p, m = design.n, design.regressor_size, design.timing.m
+    n, M = design.n, design.timing.M
     h = design.timing.h
     q = design.timing.rk4_substeps
     kind = predictor_kind(design.predictor.kind)
     lay = controller_layout(design)
-    g = design.gains
-    ad = design.adaptation
+    eso = design.observer.estimates_disturbance
 
     y_m = ca.SX.sym("y_m")
     r = ca.SX.sym("ref", n + 1)
     valid = ca.SX.sym("valid")
     state = ca.SX.sym("state", lay.size)
-    xi = lay.get(state, "xi_hat")
-    zeta = ca.reshape(lay.get(state, "zeta"), n - 1, p) if n > 1 else None
-    W = lay.get(state, "W")
-    ubuf = lay.get(state, "ubuf")
+    fields = lay.unpack(state)
+    xi, W, ubuf = fields["xi_hat"], fields["W"], fields["ubuf"]
 
+    start = startup_flags(design, fields, valid)
+    if start.hold:
+        xi = ca.if_else(start.first, ca.vertcat(y_m, xi[1:]), xi)  # the first measurement sets xi_hat_1
     model = kind.model(design, W)
-    L = ca.DM(g.L)
+    L = ca.DM(design.output_injection)
     y_tilde = ca.if_else(valid > 0.5, y_m - xi[0], 0)
+    d_hat = d_c = None
+    if eso:
+        d_hat = fields["d_hat"]
+        d_max = design.observer.d_max
+        d_c = d_hat if d_max == math.inf else _sat(d_hat, -d_max, d_max)
 
-    u_chrono = [ubuf[i] for i in reversed(range(2 * m))]  # u_{k-2m}, ..., u_{k-1}
-    own = {name: lay.get(state, name) for name, _ in kind.state_fields(design)}
-    pstep = PredictorStep(design, model, xi, u_chrono, y_tilde, own)
+    u_chrono = [ubuf[i] for i in reversed(range(M))]  # u_{k-M}, ..., u_{k-1}
+    own = {name: fields[name] for name, _ in kind.state_fields(design)}
+    pstep = PredictorStep(design, model, xi, u_chrono, y_tilde, own, d_c)
     x_p = kind.predict(pstep)
 
-    u, u_raw, g_clip, f_hat, s = _control_law(design, model, x_p, r)
-    v = ubuf[2 * m - 1] if m > 0 else u
+    ref, offset_next = r, None
+    if design.controller.shaping_poles:
+        # o = x_p - x_d at the step control starts, then o <- expm(A h) o; the law tracks (x_d + o, y_d^(n) + (A o)_n)
+        shaping = design.shaping
+        offset = ca.if_else(start.first_on, x_p - r[:n], fields["offset"])
+        ref = ca.vertcat(r[:n] + offset, r[n] + ca.mtimes(ca.DM(shaping.A[-1:, :]), offset))
+        offset_next = ca.if_else(start.control_on, ca.mtimes(ca.DM(shaping.Phi), offset), fields["offset"])
+    u, u_raw, g_clip, f_hat, s = _control_law(design, model, x_p, ref, d_c)
+    if start.hold:
+        u = ca.if_else(start.control_on, u, 0)
+    v = ubuf[M - 1] if M > 0 else u
 
-    xi_next = rk4(model.held(v), xi, h, q) + h * L * y_tilde
-    # the filter and the adaptation law of the docstring, with the constants folded:
-    # zeta <- (I + h A_N) zeta + (h B_N) psi^T, where (h B_N) psi^T = [h B_N Phi^T, (h B_N v) Phi^T];
-    # W - W0 <- (1 - h gamma sigma)(W - W0) + (h gamma y~) psi_f, psi_f = C_N zeta; then the projection
-    step = h * ad.gamma
-    if n > 1:
-        A_bar, B_bar = ca.DM(np.eye(n - 1) + h * g.A_N), ca.DM(h * g.B_N)
-        C_N = ca.DM(g.C_N).T
-        learn_drive = ca.mtimes((step * y_tilde) * C_N, zeta).T
-        phi_t = design.basis.phi(xi).T
-        drive = ca.mtimes(B_bar, phi_t)
-        if ad.learn == "f_and_g":
-            drive = ca.horzcat(drive, ca.mtimes(B_bar * v, phi_t))
-        zeta_next = ca.mtimes(A_bar, zeta) + drive
+    held = model.held(v)
+    observed = held if not eso else (lambda x: held(x) + _e_n(n) * d_hat)
+    xi_next = rk4(observed, xi, h, q) + h * L * y_tilde
+    if design.adaptation.law == "observer_error":
+        zeta = ca.reshape(fields["zeta"], n - 1, design.regressor_size) if n > 1 else None
+        learn, zeta_next = observer_error_step(design, xi, v, y_tilde, zeta)
     else:
-        learn_drive = (step * y_tilde) * regressor(design, xi, v)
-        zeta_next = ca.SX(0, 1)
-    if kind.oracle:
-        W_next = W
-    else:
-        W0 = ca.DM(design.prior)
-        dW = (1.0 - step * ad.sigma) * (W - W0) + learn_drive
-        if ad.projection == "box":
-            W_next = W0 + _sat(dW, -ad.rho, ad.rho)
-        else:
-            W_next = W0 + dW * (ad.rho / ca.fmax(ca.norm_2(dW), ad.rho))
+        learn, zeta_next = disturbance_step(design, xi, v, d_c), None
+    W_next = W if kind.oracle else project(design, W, learn)
+    if start.hold:
+        W_next = ca.if_else(start.control_on, W_next, W)
 
-    state_next = lay.pack_sx(xi_hat=xi_next, zeta=zeta_next, W=W_next, ubuf=_shift_in(u, ubuf),
-                             **kind.update(pstep, u))
+    nxt = dict(xi_hat=xi_next, W=W_next, ubuf=_shift_in(u, ubuf), **kind.update(pstep, u))
+    if zeta_next is not None:
+        nxt["zeta"] = zeta_next
+    if eso:
+        nxt["d_hat"] = d_hat + h * design.eso.l_d * y_tilde
+    if offset_next is not None:
+        nxt["offset"] = offset_next
+    if start.hold:
+        # until the first valid sample nothing moves but the input buffer (which takes u = 0)
+        nxt = {name: value if name == "ubuf" else ca.if_else(start.started, ca.vec(value), fields[name])
+               for name, value in nxt.items()}
+        nxt.update(start.next_fields)
+    state_next = lay.pack_sx(**nxt)
     aux = aux_layout(n).pack_sx(x_p=x_p, y_tilde=y_tilde, u_raw=u_raw, g_hat=g_clip, f_hat=f_hat, s=s)
     u, state_next, aux = ca.cse([u, state_next, aux])
     return ca.Function(
@@ -222,7 +260,7 @@ def controller_step(design) -> ca.Function:
     Returns
     -------
     casadi.Function
-        ``(y_m, ref, valid, state) -> (u, state_next, aux)``: y_m = y(t_k - T), ref the (n+1)-vector of
+        ``(y_m, ref, valid, state) -> (u, state_next, aux)``: y_m = y(t_k - T_sc), ref the (n+1)-vector of
         ``ReferenceSettings.vector``, ``valid = 0`` marks a dropped sample, state and state_next in
         ``controller_layout``, aux in ``aux_layout``. Built once per design (bounded cache).
 
@@ -268,47 +306,62 @@ def plant_step(design) -> ca.Function:
     return _cached("plant", design, lambda: _build_plant_step(design))
 
 
-def _build_loop_step(design) -> ca.Function:
-    n, m = design.n, design.timing.m
+def _build_loop_step(design, with_valid: bool) -> ca.Function:
+    n, m_sc, m_ca = design.n, design.timing.m_sc, design.timing.m_ca
     lay = loop_layout(design)
     clay = controller_layout(design)
     ctrl = controller_step(design)
     pstep = plant_step(design)
     state = ca.SX.sym("loop_state", lay.size)
-    r = ca.SX.sym("ref", n + 1)
+    drive = ca.SX.sym("ref_valid" if with_valid else "ref", n + 2 if with_valid else n + 1)
+    r = drive[: n + 1] if with_valid else drive
     d = ca.SX.sym("d")
     x = lay.get(state, "x")
     c = lay.get(state, "ctrl")
     yline = lay.get(state, "yline")
     uline = lay.get(state, "uline")
     y_now = x[0]
-    y_m = yline[m - 1] if m > 0 else y_now
-    u, c_next, aux = ctrl(y_m, r, 1.0, c)
-    u_applied = uline[m - 1] if m > 0 else u
+    y_m = yline[m_sc - 1] if m_sc > 0 else y_now
+    valid = drive[n + 1] if with_valid else 1.0
+    fields = {}
+    if _counts_fill(design):
+        # the sensor line starts empty: no measurement arrives before step m_sc
+        filled = lay.get(state, "yfilled")
+        valid = ca.if_else(filled > m_sc - 0.5, valid, 0)
+        fields["yfilled"] = ca.fmin(filled + 1, m_sc)
+    u, c_next, aux = ctrl(y_m, r, valid, c)
+    u_applied = uline[m_ca - 1] if m_ca > 0 else u
     x_next = pstep(x, u_applied, d)
-    state_next = lay.pack_sx(x=x_next, ctrl=c_next, yline=_shift_in(y_now, yline), uline=_shift_in(u, uline))
+    state_next = lay.pack_sx(x=x_next, ctrl=c_next, yline=_shift_in(y_now, yline), uline=_shift_in(u, uline),
+                             **fields)
     al = aux_layout(n)
     diag = diag_layout(n).pack_sx(
         u=u, u_applied=u_applied, y_m=y_m, x=x, xi_hat=clay.get(c, "xi_hat"), x_p=al.get(aux, "x_p"),
         y_tilde=al.get(aux, "y_tilde"), u_raw=al.get(aux, "u_raw"), g_hat=al.get(aux, "g_hat"), s=al.get(aux, "s"),
         W_norm=ca.norm_2(clay.get(c, "W")))
     state_next, diag = ca.cse([state_next, diag])
-    return ca.Function("ncs_loop_step", [state, r, d], [state_next, diag], ["state", "ref", "d"],
+    ref_name = "ref_valid" if with_valid else "ref"
+    return ca.Function("ncs_loop_step", [state, drive, d], [state_next, diag], ["state", ref_name, "d"],
                        ["state_next", "diag"])
 
 
-def loop_step(design) -> ca.Function:
+def loop_step(design, with_valid: bool = False) -> ca.Function:
     """One sample of the networked loop as a CasADi Function: controller, both delay lines, plant.
 
     Parameters
     ----------
     design : Design
+    with_valid : bool
+        Take the validity of each step's measurement as an input: the reference vector gets one more entry,
+        valid_k (1: the measurement arrives, 0: it is dropped). Without it every measurement that the sensor
+        line holds arrives.
 
     Returns
     -------
     casadi.Function
         ``(loop_state, ref_k, d_k) -> (loop_state_next, diag_k)``, the state in ``loop_layout``, the
-        diagnostics in ``diag_layout``.
+        diagnostics in ``diag_layout``; with ``with_valid`` the second input is ``(ref_k, valid_k)`` (n + 2
+        entries).
 
     Examples
     --------
@@ -316,14 +369,17 @@ def loop_step(design) -> ca.Function:
     >>> d = pendulum_design()
     >>> loop_step(d).size1_out(1) == diag_layout(d.n).size
     True
+    >>> loop_step(d, with_valid=True).size1_in(1)
+    4
     """
-    return _cached("loop", design, lambda: _build_loop_step(design))
+    return _cached("loop", design, lambda: _build_loop_step(design, bool(with_valid)), bool(with_valid))
 
 
 class LoopRollout:
     """The loop over ``steps`` samples: ``(state0, R, D) -> (states, diags)`` as numpy arrays.
 
-    R is (n+1) x N (reference vectors), D is 1 x N (disturbance samples). Column k of ``states``
+    R is (n+1) x N (reference vectors; n+2 rows with ``with_valid``, the last one valid_k), D is 1 x N
+    (disturbance samples). Column k of ``states``
     is the loop state after step k, column k of ``diags`` the diagnostics of step k
     (``diag_layout``). The work is done by ``chunk``, a CasADi ``mapaccum`` of ``loop_step`` over
     at most ``CHUNK`` samples, called repeatedly: building one mapaccum over all N samples costs
@@ -334,6 +390,8 @@ class LoopRollout:
     design : Design
     steps : int
         Number of samples N (>= 1).
+    with_valid : bool
+        The loop step of ``loop_step(design, with_valid=True)``.
 
     Examples
     --------
@@ -347,17 +405,22 @@ class LoopRollout:
 
     CHUNK = 1000
 
-    def __init__(self, design, steps: int):
+    def __init__(self, design, steps: int, with_valid: bool = False):
         if int(steps) != steps or steps < 1:
             raise ValueError(f"steps = {steps!r}: need an integer >= 1")
         self.steps = int(steps)
         self.size = min(self.CHUNK, self.steps)
-        self.chunk = _cached("mapaccum", design, lambda: loop_step(design).mapaccum("ncs_rollout", self.size),
-                             self.size)
+        with_valid = bool(with_valid)
+
+        def chunk(size):
+            return _cached("mapaccum", design,
+                           lambda: loop_step(design, with_valid).mapaccum("ncs_rollout", size), size, with_valid)
+
+        self.chunk = chunk(self.size)
         self._tail = None
         rest = self.steps % self.size
         if rest:
-            self._tail = _cached("mapaccum", design, lambda: loop_step(design).mapaccum("ncs_rollout", rest), rest)
+            self._tail = chunk(rest)
 
     def __call__(self, state0, R, D):
         """Run the loop from ``state0``.
@@ -367,7 +430,7 @@ class LoopRollout:
         state0 : array_like
             Loop state before the first sample (``loop_layout``).
         R : (n+1, N) array
-            Reference vectors, one column per sample.
+            Reference vectors, one column per sample (n+2 rows with ``with_valid``: the last is valid_k).
         D : (1, N) array
             Disturbance samples.
 
@@ -394,7 +457,7 @@ class LoopRollout:
         return np.hstack(states), np.hstack(diags)
 
 
-def loop_rollout(design, steps: int) -> LoopRollout:
+def loop_rollout(design, steps: int, with_valid: bool = False) -> LoopRollout:
     """The loop over ``steps`` samples via ``mapaccum``.
 
     Parameters
@@ -402,6 +465,8 @@ def loop_rollout(design, steps: int) -> LoopRollout:
     design : Design
     steps : int
         Number of samples.
+    with_valid : bool
+        Each step's measurement validity is the last row of R (``loop_step``).
 
     Returns
     -------
@@ -413,11 +478,13 @@ def loop_rollout(design, steps: int) -> LoopRollout:
     >>> loop_rollout(pendulum_design(), 2500).size
     1000
     """
-    return LoopRollout(design, steps)
+    return LoopRollout(design, steps, with_valid)
 
 
 def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
     """The controller at rest: xi_hat = xhat0, zero filters, W = W0, empty buffers, the predictor's initial state.
+
+    The fields of the options are zero: d_hat, started (not started), age, offset.
 
     Parameters
     ----------
@@ -435,16 +502,17 @@ def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> d = pendulum_design().with_(predictor={"kind": "smith", "blocks": 4}, timing={"T": 0.002})
+    >>> d = pendulum_design().with_(predictor={"kind": "smith", "block": 1}, timing={"T": 0.002})
     >>> controller_layout(d).get(initial_controller_state(d, xhat0=[0.1, 0.0]), "zbuf").tolist()
     [0.1, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1, 0.0]
     """
     lay = controller_layout(design)
-    n, p, m = design.n, design.regressor_size, design.timing.m
     xhat0 = design.xhat0 if xhat0 is None else np.asarray(xhat0, dtype=float)
     W0 = design.prior if W0 is None else np.asarray(W0, dtype=float)
     own = predictor_kind(design.predictor.kind).initial(design, xhat0)
-    return lay.pack(xi_hat=xhat0, zeta=np.zeros((n - 1) * p), W=W0, ubuf=np.zeros(2 * m), **own)
+    values = {name: np.zeros(size) for name, size in zip(lay.names, lay.sizes)}
+    values.update(xi_hat=xhat0, W=W0, **own)
+    return lay.pack(**values)
 
 
 def estimate_copies(design) -> np.ndarray:
@@ -467,7 +535,7 @@ def estimate_copies(design) -> np.ndarray:
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> d = pendulum_design().with_(predictor={"kind": "smith", "blocks": 2}, timing={"T": 0.001})
+    >>> d = pendulum_design().with_(predictor={"kind": "smith", "block": 1}, timing={"T": 0.001})
     >>> index = estimate_copies(d)
     >>> index[:2].tolist(), index[controller_layout(d).slice("zbuf")].tolist()
     ([0, 1], [0, 1, 0, 1, 0, 1])
@@ -492,6 +560,9 @@ def estimate_copies(design) -> np.ndarray:
 def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:
     """The loop at t = 0: plant at x0, controller at rest, sensor line filled with y(0), actuator line with 0.
 
+    With ``timing.startup = "hold"`` the sensor line starts empty instead (``yfilled = 0``, its slots 0): the
+    first measurement reaches the controller at step m_sc.
+
     Parameters
     ----------
     design : Design
@@ -513,7 +584,10 @@ def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:
     [0.2, 0.2, 0.2]
     """
     x0 = design.x0 if x0 is None else np.asarray(x0, dtype=float)
-    m = design.timing.m
+    tm = design.timing
+    fill = x0[0] if tm.startup == "fill" else 0.0
+    extra = {"yfilled": 0.0} if _counts_fill(design) else {}
     return loop_layout(design).pack(
-        x=x0, ctrl=initial_controller_state(design, xhat0, W0), yline=np.full(m, x0[0]), uline=np.zeros(m)
+        x=x0, ctrl=initial_controller_state(design, xhat0, W0), yline=np.full(tm.m_sc, fill),
+        uline=np.zeros(tm.m_ca), **extra
     )

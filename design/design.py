@@ -12,6 +12,7 @@ import numpy as np
 import tomli_w
 
 from .basis import RBFBasis
+from .extended_observer import ExtendedObserverGains, design_extended_observer
 from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
@@ -29,6 +30,7 @@ from .settings import (
     ScenarioSettings,
     TimingSettings,
 )
+from .shaping import ReferenceShaping, reference_shaping
 
 __all__ = ["Design", "load_design", "save_design"]
 
@@ -60,19 +62,19 @@ class Design:
     plant_settings : PlantSettings
         Section ``[plant]``.
     timing : TimingSettings
-        Section ``[timing]``: h, T, RK4 sub-steps.
+        Section ``[timing]``: h, the delays T (or T_sc, T_ca), RK4 sub-steps, the start-up.
     companion : CompanionSettings
         Section ``[companion]``: the poles of A_s.
     basis_settings : BasisSettings
         Section ``[basis]``: the RBF grid.
     observer : ObserverSettings
-        Section ``[observer]``: N(s) and alpha0.
+        Section ``[observer]``: N(s) and alpha0, or the extended observer's poles.
     adaptation : AdaptationSettings
         Section ``[adaptation]``: the learning law and its projection.
     predictor : PredictorSettings
-        Section ``[predictor]``: the kind and its rollout blocks.
+        Section ``[predictor]``: the kind and its rollout block length.
     controller : ControllerSettings
-        Section ``[controller]``: Lambda, k, g_lo.
+        Section ``[controller]``: Lambda, k, g_lo, the reference shaping.
     reference : ReferenceSettings
         Section ``[reference]``: y_d(t).
     scenario : ScenarioSettings
@@ -101,23 +103,38 @@ class Design:
 
     def __post_init__(self):
         n = len(self.plant_settings.omega_lo)
+        obs, ad = self.observer, self.adaptation
         checks = [
             ("companion.poles", len(self.companion.poles), n),
             ("basis.lo", len(self.basis_settings.lo), n),
-            ("observer.filter_roots", len(self.observer.filter_roots), n - 1),
             ("controller.lam", len(self.controller.lam), n - 1),
         ]
+        if obs.has_filter:
+            checks.append(("observer.filter_roots", len(obs.filter_roots), n - 1))
+        if obs.estimates_disturbance:
+            checks.append(("observer.poles", len(obs.poles), n + 1))
+        if self.controller.shaping_poles:
+            checks.append(("controller.shaping_poles", len(self.controller.shaping_poles), n))
         for name, got, want in checks:
             if got != want:
                 raise ValueError(f"{name} has {got} entries; the plant has order n = {n}, so {want} are needed")
+        if ad.law == "disturbance" and not obs.estimates_disturbance:
+            raise ValueError("adaptation.law = 'disturbance': needs observer.disturbance = 'estimate' (the law is "
+                             "driven by d_hat)")
+        if ad.law == "observer_error" and not obs.has_filter:
+            raise ValueError("adaptation.law = 'observer_error': needs observer.filter_roots and alpha0 (its filter "
+                             "N(s)^-1)")
+        if self.controller.shaping_poles and self.timing.startup != "hold":
+            raise ValueError(f"controller.shaping_poles = {list(self.controller.to_dict()['shaping_poles'])!r}: only "
+                             f"with timing.startup = 'hold' (startup is {self.timing.startup!r})")
         if self.scenario.x0 and len(self.scenario.x0) != n:
             raise ValueError(f"scenario.x0 = {list(self.scenario.x0)!r}: need n = {n} values")
         if self.scenario.xhat0 and len(self.scenario.xhat0) != n:
             raise ValueError(f"scenario.xhat0 = {list(self.scenario.xhat0)!r}: need n = {n} values")
-        m = self.timing.m
-        if m > 0 and (2 * m) % self.predictor.blocks != 0:
+        M = self.timing.M
+        if M > 0 and M % self.predictor.block != 0:
             raise ValueError(
-                f"predictor.blocks = {self.predictor.blocks}: must divide the horizon 2T/h = {2 * m} samples"
+                f"predictor.block = {self.predictor.block}: must divide the horizon M = (T_sc + T_ca)/h = {M} samples"
             )
         p = self.regressor_size
         if self.adaptation.prior and len(self.adaptation.prior) != p:
@@ -130,6 +147,8 @@ class Design:
                 f"controller.g_lo = {self.controller.g_lo!r}: the clip interval [g_lo, g_d] is empty "
                 f"(g_d = {g_d_centre:.6g} at the centre of Omega)"
             )
+        if obs.estimates_disturbance:
+            self.eso  # the pole placement raises a ValueError naming observer.poles when it fails
 
     # construction ----------------------------------------------------------------------------------
     @classmethod
@@ -204,11 +223,7 @@ class Design:
             if section not in _SECTIONS:
                 raise ValueError(f"design: unknown section {section!r}{renamed_hint([section])}; "
                                  f"known: {list(_SECTIONS)!r}")
-            # A key that is an alternative spelling of the whole section (observer.poles) replaces it.
-            if set(value) & getattr(_SECTIONS[section], "whole_section_keys", set()):
-                data[section] = dict(value)
-            else:
-                data[section] = {**data[section], **value}
+            data[section] = _SECTIONS[section].merged(data[section], value)
         return Design.from_dict(data)
 
     # derived parts ---------------------------------------------------------------------------------
@@ -227,12 +242,33 @@ class Design:
     def basis(self) -> RBFBasis:
         """The RBF basis of ``[basis]``."""
         bs = self.basis_settings
-        return RBFBasis.grid(bs.lo, bs.hi, bs.points, bs.widths)
+        return RBFBasis.grid(bs.lo, bs.hi, bs.points, bs.widths, bs.normalized)
 
     @cached_property
     def gains(self) -> ObserverGains:
-        """The observer gains (L, A_o, b0, the filter 1/N(s)) from A_s, N(s) and alpha0."""
+        """The paper's observer gains (L, A_o, b0, the filter 1/N(s)) from A_s, N(s) and alpha0."""
+        if not self.observer.has_filter:
+            raise ValueError("design.gains: the paper's observer needs observer.filter_roots and alpha0 (this design "
+                             "uses only the extended observer, design.eso)")
         return design_observer(self.companion.poly, self.observer.filter_roots, self.observer.alpha0)
+
+    @cached_property
+    def eso(self) -> ExtendedObserverGains:
+        """The extended observer's gains (L, l_d) with ``observer.disturbance = "estimate"``."""
+        return design_extended_observer(self)
+
+    @property
+    def output_injection(self) -> np.ndarray:
+        """The gain L of the controller's observer: the extended observer's with a disturbance estimate, else
+        the paper's."""
+        return self.eso.L if self.observer.estimates_disturbance else self.gains.L
+
+    @cached_property
+    def shaping(self) -> ReferenceShaping:
+        """The reference shaping of ``controller.shaping_poles`` (``design.shaping``)."""
+        if not self.controller.shaping_poles:
+            raise ValueError("design.shaping: controller.shaping_poles is empty (no reference shaping)")
+        return reference_shaping(self.controller.shaping_poles, self.timing.h)
 
     @property
     def regressor_size(self) -> int:

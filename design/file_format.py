@@ -1,19 +1,22 @@
 """Versions of the design-file format and the conversion of older files.
 
-``ncskit-design/2`` (written by ``save_design``) renamed three names of ``ncskit-design/1``:
+``ncskit-design/2`` (written by ``save_design``) changed these names of ``ncskit-design/1``:
 
 =========================  ===========================  ==============================================
 ncskit-design/1            ncskit-design/2              why
 =========================  ===========================  ==============================================
 ``[model] poles``          ``[companion] poles``        the poles of the companion matrix A_s (eq. 3),
                                                         not a model of the plant
-``predictor.substeps``     ``predictor.blocks``         the rollout's input blocks, not RK4 sub-steps
-                                                        (those are ``timing.rk4_substeps``)
+``predictor.substeps = q`` ``predictor.block = M / q``  the samples per rollout block (M = 2T/h, the
+                                                        horizon), not RK4 sub-steps (those are
+                                                        ``timing.rk4_substeps``)
 ``adaptation.radius``      ``adaptation.rho``           the projection radius rho, not a certified
                                                         radius nor ``scenario.initial_radius``
+(none)                     ``timing.startup``           ``"hold"`` by default in ``/2``; a ``/1`` file
+                                                        gets ``"fill"``, its behaviour
 =========================  ===========================  ==============================================
 
-A ``/1`` file is read with the new names and a one-line ``DesignFormatWarning``; nothing else changed.
+A ``/1`` file is read converted and with a one-line ``DesignFormatWarning``; it runs as before.
 """
 from __future__ import annotations
 
@@ -30,7 +33,12 @@ READABLE_FORMATS = (_FORMAT_1, DESIGN_FORMAT)
 """Every format ``load_design`` reads."""
 
 _SECTION_RENAMES = {"model": "companion"}
-_KEY_RENAMES = {"predictor": {"substeps": "blocks"}, "adaptation": {"radius": "rho"}}
+_KEY_RENAMES = {"adaptation": {"radius": "rho"}}
+_FORMAT_1_DEFAULT_SUBSTEPS = 20
+"""``predictor.substeps`` of a ``/1`` file that does not give it."""
+_REPLACED_KEYS = {"predictor": {"substeps": "predictor.block = M / substeps (samples per block)",
+                                "blocks": "predictor.block = M / blocks (samples per block)"}}
+"""Keys with no one-to-one new name: what replaces them, for the "unknown key" message."""
 
 
 class DesignFormatWarning(UserWarning):
@@ -62,8 +70,8 @@ def rename_section(section: str, table) -> tuple[str, object, list[str]]:
 
     Examples
     --------
-    >>> rename_section("predictor", {"kind": "rollout", "substeps": 5})
-    ('predictor', {'kind': 'rollout', 'blocks': 5}, ['predictor.substeps -> predictor.blocks'])
+    >>> rename_section("adaptation", {"gamma": 1.0, "radius": 5.0})
+    ('adaptation', {'gamma': 1.0, 'rho': 5.0}, ['adaptation.radius -> adaptation.rho'])
     """
     done = []
     if section in _SECTION_RENAMES:
@@ -122,10 +130,33 @@ def upgrade_design_dict(data: dict, source: str = "design") -> dict:
             raise ValueError(f"{source}: gives both [{section}] (the ncskit-design/1 name) and [{new}]")
         out[new] = table
         done += renamed
+    done += _convert_format_1(out, source)
     # reported at the design file itself (line 0: no source line follows), so the notice is one line
     warnings.warn_explicit(f"read {_FORMAT_1} as {DESIGN_FORMAT} ({', '.join(done) or 'no renamed names'}); "
                            f"save_design writes the new format", DesignFormatWarning, source, 0)
     return out
+
+
+def _convert_format_1(data: dict, source: str) -> list[str]:
+    """The ``/1`` settings without a new name, converted in place: substeps -> block, startup = "fill"."""
+    done = []
+    timing, predictor = data.get("timing"), data.get("predictor")
+    if isinstance(timing, dict) and "startup" not in timing:
+        data["timing"] = {**timing, "startup": "fill"}
+        done.append('timing.startup = "fill"')
+    if isinstance(predictor, dict) and "block" not in predictor and isinstance(timing, dict):
+        q = predictor.get("substeps", _FORMAT_1_DEFAULT_SUBSTEPS)
+        try:
+            M = 2 * int(round(float(timing["T"]) / float(timing["h"])))
+        except (KeyError, TypeError, ValueError, ZeroDivisionError):
+            return done  # Design.from_dict reports the timing
+        if isinstance(q, bool) or not isinstance(q, int) or q < 1 or (M > 0 and M % q):
+            raise ValueError(f"{source}: predictor.substeps = {q!r}: must be an integer >= 1 dividing the horizon "
+                             f"2T/h = {M} samples")
+        block = M // q if M > 0 else 1
+        data["predictor"] = {**{k: v for k, v in predictor.items() if k != "substeps"}, "block": block}
+        done.append(f"predictor.substeps = {q} -> predictor.block = {block}")
+    return done
 
 
 def renamed_hint(names, section: str | None = None) -> str:
@@ -153,4 +184,6 @@ def renamed_hint(names, section: str | None = None) -> str:
     else:
         keys = _KEY_RENAMES.get(section, {})
         done = [f"{section}.{name} to {section}.{keys[name]}" for name in names if name in keys]
+        replaced = _REPLACED_KEYS.get(section, {})
+        done += [f"{section}.{name} to {replaced[name]}" for name in names if name in replaced]
     return f" ({DESIGN_FORMAT} renamed {', '.join(done)})" if done else ""

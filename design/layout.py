@@ -1,27 +1,39 @@
 """The state layouts of the controller and of the whole loop, each field defined once, by name.
 
-Controller state (``controller_state_layout``), in this order:
+Controller state (``controller_state_layout``), in this order; a field marked (option) is there only when the
+design uses that option:
 
 ============  =====================  ==================================================
 name          length                 meaning at the start of step k
 ============  =====================  ==================================================
-``xi_hat``    n                      observer estimate of xi(t_k) = x(t_k - T)
-``zeta``      (n-1) p                filter states of N(s)^-1 [psi]; column j (length
+``xi_hat``    n                      observer estimate of xi(t_k) = x(t_k - T_sc)
+``d_hat``     1 (option)             disturbance estimate (``observer.disturbance =
+                                     "estimate"``)
+``zeta``      (n-1) p (option)       filter states of N(s)^-1 [psi]; column j (length
                                      n-1, column-major) belongs to regressor entry j
+                                     (``adaptation.law = "observer_error"``)
 ``W``         p                      NN weights W_hat = [W_f; W_g] (``weight_layout``)
-``ubuf``      2m                     past controls [u_{k-1}, u_{k-2}, ..., u_{k-2m}]
+``ubuf``      M                      past controls [u_{k-1}, u_{k-2}, ..., u_{k-M}],
+                                     M = m_sc + m_ca
+``started``   1 (option)             1 once a valid measurement has arrived
+                                     (``timing.startup = "hold"``)
+``age``       1 (option)             steps since the first valid measurement,
+                                     saturating at settle/h + 1 (``timing.settle > 0``)
+``offset``    n (option)             the shaped reference's offset o
+                                     (``controller.shaping_poles``)
 (predictor)   (its own)              the fields the predictor kind declares
                                      (``design.predictors``), e.g. the classic Smith
-                                     predictor's ``zbuf`` = [z_k, z_{k-1}, ..., z_{k-2m}],
-                                     (2m+1) n values
+                                     predictor's ``zbuf`` = [z_k, z_{k-1}, ..., z_{k-M}],
+                                     (M+1) n values
 ============  =====================  ==================================================
 
 Weights (``weight_layout``): ``W_f`` (l, the weights of f0_hat = W_f^T Phi) and, when g is learned
 too, ``W_g`` (l, g_hat = g_c + W_g^T Phi); l is the number of RBF centres.
 
 Loop state (``loop_state_layout``): ``x`` (plant, n), ``ctrl`` (the controller state above),
-``yline`` (m, sensor-to-controller line [y_{k-1}, ..., y_{k-m}]) and ``uline`` (m,
-controller-to-actuator line [u_{k-1}, ..., u_{k-m}]).
+``yline`` (m_sc, sensor-to-controller line [y_{k-1}, ..., y_{k-m_sc}]), ``uline`` (m_ca,
+controller-to-actuator line [u_{k-1}, ..., u_{k-m_ca}]) and, with ``timing.startup = "hold"`` and m_sc > 0,
+``yfilled`` (1: how many samples the sensor line holds, saturating at m_sc; the line starts empty).
 
 Extra output of one controller step (``aux_layout``) and diagnostics of one loop step
 (``diag_layout``): what the step reports besides its next state.
@@ -242,7 +254,9 @@ class Layout:
 
 
 
-def controller_state_layout(n: int, p: int, m: int, predictor_fields=()) -> Layout:
+def controller_state_layout(n: int, p: int, M: int, predictor_fields=(), *, filter_states: bool = True,
+                            disturbance: bool = False, started: bool = False, age: bool = False,
+                            offset: bool = False) -> Layout:
     """The controller state of the module docstring.
 
     Parameters
@@ -251,10 +265,14 @@ def controller_state_layout(n: int, p: int, m: int, predictor_fields=()) -> Layo
         Plant order.
     p : int
         Regressor size (number of weights).
-    m : int
-        One-way delay in samples.
+    M : int
+        The prediction horizon in samples, m_sc + m_ca (the length of ``ubuf``).
     predictor_fields : sequence of (str, int), optional
-        The predictor kind's own fields, stored after ``ubuf``.
+        The predictor kind's own fields, stored last.
+    filter_states : bool
+        Keep the filter states ``zeta`` (the adaptation law ``"observer_error"``).
+    disturbance, started, age, offset : bool
+        Keep the fields ``d_hat``, ``started``, ``age`` and ``offset``.
 
     Returns
     -------
@@ -262,18 +280,19 @@ def controller_state_layout(n: int, p: int, m: int, predictor_fields=()) -> Layo
 
     Examples
     --------
-    >>> controller_state_layout(2, 70, 50).sizes
+    >>> controller_state_layout(2, 70, 100).sizes
     (2, 70, 70, 100)
+    >>> controller_state_layout(2, 70, 100, filter_states=False, disturbance=True, started=True).names
+    ('xi_hat', 'd_hat', 'W', 'ubuf', 'started')
     """
-    names = ["xi_hat", "zeta", "W", "ubuf"]
-    sizes = [n, (n - 1) * p, p, 2 * m]
-    for name, size in predictor_fields:
-        names.append(name)
-        sizes.append(size)
-    return Layout(tuple(names), tuple(sizes))
+    fields = [("xi_hat", n), ("d_hat", 1 if disturbance else None), ("zeta", (n - 1) * p if filter_states else None),
+              ("W", p), ("ubuf", M), ("started", 1 if started else None), ("age", 1 if age else None),
+              ("offset", n if offset else None), *predictor_fields]
+    fields = [(name, size) for name, size in fields if size is not None]
+    return Layout(tuple(name for name, _ in fields), tuple(size for _, size in fields))
 
 
-def loop_state_layout(n: int, controller: Layout, m: int) -> Layout:
+def loop_state_layout(n: int, controller: Layout, m_sc: int, m_ca: int, filled_count: bool = False) -> Layout:
     """The loop state: plant ``x``, controller ``ctrl``, sensor line ``yline``, actuator line ``uline``.
 
     Parameters
@@ -282,8 +301,10 @@ def loop_state_layout(n: int, controller: Layout, m: int) -> Layout:
         Plant order.
     controller : Layout
         The controller state's layout.
-    m : int
-        One-way delay in samples (the length of each line).
+    m_sc, m_ca : int
+        The sensor-to-controller and controller-to-actuator delays in samples (the lengths of the lines).
+    filled_count : bool
+        Keep ``yfilled``, the number of samples in the sensor line (it starts empty).
 
     Returns
     -------
@@ -291,10 +312,14 @@ def loop_state_layout(n: int, controller: Layout, m: int) -> Layout:
 
     Examples
     --------
-    >>> loop_state_layout(2, controller_state_layout(2, 4, 1), 1).names
+    >>> loop_state_layout(2, controller_state_layout(2, 4, 2), 1, 1).names
     ('x', 'ctrl', 'yline', 'uline')
     """
-    return Layout(("x", "ctrl", "yline", "uline"), (n, controller.size, m, m))
+    names, sizes = ["x", "ctrl", "yline", "uline"], [n, controller.size, m_sc, m_ca]
+    if filled_count:
+        names.append("yfilled")
+        sizes.append(1)
+    return Layout(tuple(names), tuple(sizes))
 
 
 def weight_layout(design) -> Layout:

@@ -64,7 +64,7 @@ class NNModel:
     def __init__(self, design, W):
         self.design = design
         self.W = W
-        self.A_s = ca.DM(design.gains.A_s)
+        self.A_s = ca.DM(design.companion.matrix)
         self._split = weight_layout(design)
         self._folded = {}
 
@@ -190,7 +190,7 @@ class TrueModel:
     def __init__(self, design):
         self.design = design
         self.plant = design.plant
-        self.A_s = ca.DM(design.gains.A_s)
+        self.A_s = ca.DM(design.companion.matrix)
 
     def f_hat(self, x):
         """The plant's f, used in the place of the estimate.

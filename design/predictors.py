@@ -1,6 +1,6 @@
 """The predictor registry: every ``predictor.kind`` a design can name, defined in one entry each.
 
-A predictor estimates x_p = x(t_k + T), the state the plant has when the control computed at t_k lands.
+A predictor estimates x_p = x(t_k + T_ca), the state the plant has when the control computed at t_k lands.
 Each kind (``PredictorKind``) declares
 
 - ``predict``: x_p from what the controller knows at step k (``PredictorStep``);
@@ -17,11 +17,13 @@ The shipped kinds:
 ======================  ============================================================================
 kind                    x_p
 ======================  ============================================================================
-``rollout``             Z(2T): the NN model integrated over 2T from xi_hat with the stored inputs, in
-                        ``predictor.blocks`` blocks (each ``rk4_substeps`` RK4 steps over its
-                        r = 2m/blocks samples, with the mean input of its samples); the analysed form
+``rollout``             Z(M h): the NN model integrated over the horizon M h = T_sc + T_ca from xi_hat
+                        with the stored inputs, in blocks of r = ``predictor.block`` samples (each
+                        ``rk4_substeps`` RK4 steps over r h, with the mean input of its samples); the
+                        analysed form. With a disturbance estimate, b d_hat_c is added to the model
+                        over the whole horizon.
 ``rollout_innovation``  the same with L y~ added to the model over the whole horizon
-``smith``               z_k + xi_hat - z_{k-2m}, z the delay-free NN model driven by u (field ``zbuf``)
+``smith``               z_k + xi_hat - z_{k-M}, z the delay-free NN model driven by u (field ``zbuf``)
 ``none``                xi_hat (no delay compensation)
 ``true_model``          the rollout of the plant's own f, g (oracle baseline)
 ======================  ============================================================================
@@ -36,7 +38,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .model import NNModel, TrueModel, rk4
+from .model import NNModel, TrueModel, _e_n, rk4
 
 __all__ = [
     "PredictorStep",
@@ -61,13 +63,15 @@ class PredictorStep:
     model : NNModel or TrueModel
         The controller's model (``TrueModel`` for an oracle kind).
     xi_hat : SX column
-        The observer estimate of x(t_k - T).
+        The observer estimate of x(t_k - T_sc).
     u_chrono : list of SX
-        The stored controls in time order, [u_{k-2m}, ..., u_{k-1}] (empty when m = 0).
+        The stored controls in time order, [u_{k-M}, ..., u_{k-1}] (empty when M = 0).
     y_tilde : SX
         The innovation y_m - c^T xi_hat (0 for a dropped sample).
     fields : dict
         The predictor's own state fields at step k, name -> SX column.
+    d_hat : SX, optional
+        The clipped disturbance estimate d_hat_c (None without a disturbance estimate).
 
     Examples
     --------
@@ -85,6 +89,7 @@ class PredictorStep:
     u_chrono: list
     y_tilde: object
     fields: dict
+    d_hat: object = None
 
 
 def _no_fields(design) -> tuple:
@@ -205,9 +210,9 @@ class PredictorKind:
 
 
 def rollout(design, model, z0, u_chrono, extra=None):
-    """Integrate ``model`` from ``z0`` over the stored inputs in ``predictor.blocks`` blocks.
+    """Integrate ``model`` from ``z0`` over the stored inputs in blocks of ``predictor.block`` samples.
 
-    Block j covers r = len(u_chrono) / blocks samples with the mean of their inputs held, in
+    Block j covers r = ``predictor.block`` samples with the mean of their inputs held, in
     ``timing.rk4_substeps`` RK4 steps over r h.
 
     Parameters
@@ -217,14 +222,15 @@ def rollout(design, model, z0, u_chrono, extra=None):
     z0 : SX column
         Initial state (xi_hat).
     u_chrono : list of SX
-        Inputs in time order [u_{k-2m}, ..., u_{k-1}]; empty gives ``z0``.
+        Inputs in time order [u_{k-M}, ..., u_{k-1}]; empty gives ``z0``.
     extra : SX column, optional
-        Added to the model's right-hand side over the whole horizon (the held innovation).
+        Added to the model's right-hand side over the whole horizon (the held innovation, the disturbance
+        estimate).
 
     Returns
     -------
     SX column
-        Z(2T).
+        Z(M h).
 
     Examples
     --------
@@ -234,11 +240,11 @@ def rollout(design, model, z0, u_chrono, extra=None):
     >>> rollout(d, NNModel(d, ca.DM(d.prior)), z0, []) is z0
     True
     """
-    m2 = len(u_chrono)
-    if m2 == 0:
+    M = len(u_chrono)
+    if M == 0:
         return z0
-    steps = design.predictor.blocks
-    r = m2 // steps
+    r = design.predictor.block
+    steps = M // r
     h = design.timing.h
     z = z0
     for j in range(steps):
@@ -249,27 +255,35 @@ def rollout(design, model, z0, u_chrono, extra=None):
     return z
 
 
+def _disturbance_input(step: PredictorStep):
+    """b d_hat_c, the held disturbance estimate on the model's last coordinate (None without one)."""
+    if step.d_hat is None:
+        return None
+    return _e_n(step.design.n) * step.d_hat
+
+
 def _rollout(step: PredictorStep):
-    return rollout(step.design, step.model, step.xi_hat, step.u_chrono)
+    return rollout(step.design, step.model, step.xi_hat, step.u_chrono, extra=_disturbance_input(step))
 
 
 def _rollout_innovation(step: PredictorStep):
-    L = ca.DM(step.design.gains.L)
-    return rollout(step.design, step.model, step.xi_hat, step.u_chrono, extra=L * step.y_tilde)
+    extra = ca.DM(step.design.output_injection) * step.y_tilde
+    d = _disturbance_input(step)
+    return rollout(step.design, step.model, step.xi_hat, step.u_chrono, extra=extra if d is None else extra + d)
 
 
 def _smith_fields(design) -> tuple:
-    return (("zbuf", (2 * design.timing.m + 1) * design.n),)
+    return (("zbuf", (design.timing.M + 1) * design.n),)
 
 
 def _zbuf(step: PredictorStep):
-    """[z_k, z_{k-1}, ..., z_{k-2m}] as an n x (2m+1) matrix."""
-    return ca.reshape(step.fields["zbuf"], step.design.n, 2 * step.design.timing.m + 1)
+    """[z_k, z_{k-1}, ..., z_{k-M}] as an n x (M+1) matrix."""
+    return ca.reshape(step.fields["zbuf"], step.design.n, step.design.timing.M + 1)
 
 
 def _smith_predict(step: PredictorStep):
     zbuf = _zbuf(step)
-    return zbuf[:, 0] + step.xi_hat - zbuf[:, 2 * step.design.timing.m]
+    return zbuf[:, 0] + step.xi_hat - zbuf[:, step.design.timing.M]
 
 
 def _smith_update(step: PredictorStep, u) -> dict:
@@ -277,12 +291,12 @@ def _smith_update(step: PredictorStep, u) -> dict:
     zbuf = _zbuf(step)
     timing = step.design.timing
     z_next = rk4(step.model.held(u), zbuf[:, 0], timing.h, timing.rk4_substeps)
-    return {"zbuf": ca.horzcat(z_next, zbuf[:, : 2 * timing.m])}
+    return {"zbuf": ca.horzcat(z_next, zbuf[:, : timing.M])}
 
 
 def _smith_initial(design, xhat0) -> dict:
     """The delay-free model at rest at the initial estimate: every z_j = xhat0."""
-    return {"zbuf": np.tile(xhat0, 2 * design.timing.m + 1)}
+    return {"zbuf": np.tile(xhat0, design.timing.M + 1)}
 
 
 _REGISTRY: dict[str, PredictorKind] = {}

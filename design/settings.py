@@ -6,12 +6,12 @@ value and the reason. Cross-part checks (dimensions, T = m h, ...) live in ``Des
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
 
 from .file_format import renamed_hint
-from .polynomials import poly_from_roots, require_finite, require_hurwitz
+from .polynomials import companion, poly_from_roots, require_finite, require_hurwitz
 from .predictors import predictor_kind
 from .signals import Disturbance, sine
 
@@ -28,10 +28,16 @@ __all__ = [
     "ScenarioSettings",
     "LEARN_MODES",
     "PROJECTIONS",
+    "STARTUPS",
+    "DISTURBANCE_MODES",
+    "ADAPTATION_LAWS",
 ]
 
 LEARN_MODES = ("f_and_g", "f_only")
 PROJECTIONS = ("box", "ball")
+STARTUPS = ("hold", "fill")
+DISTURBANCE_MODES = ("none", "estimate")
+ADAPTATION_LAWS = ("observer_error", "disturbance")
 
 
 def _tuple(name: str, value, length: int | None = None) -> tuple[float, ...]:
@@ -56,6 +62,52 @@ def _scalar(name: str, value, *, positive: bool = False, nonneg: bool = False) -
     return v
 
 
+def _limit(name: str, value) -> float:
+    """A bound that may be absent: a number > 0, or inf (no bound)."""
+    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) \
+            and float(value) == math.inf:
+        return math.inf
+    return _scalar(name, value, positive=True)
+
+
+def _poles(name: str, value) -> tuple:
+    """Poles with Re < 0: real ones as floats, complex ones as complex numbers in conjugate pairs.
+
+    A design file writes a complex pole as the pair ``[re, im]``.
+    """
+    items = [value] if np.isscalar(value) else list(value)
+    out = []
+    for v in items:
+        if isinstance(v, (list, tuple)):
+            if len(v) != 2:
+                raise ValueError(f"{name} = {items!r}: a complex pole is the pair [re, im], got {list(v)!r}")
+            v = complex(_scalar(name, v[0]), _scalar(name, v[1]))
+        elif isinstance(v, (complex, np.complexfloating)):
+            v = complex(v)
+            if not (math.isfinite(v.real) and math.isfinite(v.imag)):
+                raise ValueError(f"{name} = {items!r}: must be finite (no NaN or inf)")
+        else:
+            v = _scalar(name, v)
+        if isinstance(v, complex) and v.imag == 0.0:
+            v = v.real
+        out.append(v)
+    if any((p.real if isinstance(p, complex) else p) >= 0 for p in out):
+        raise ValueError(f"{name} = {_toml_value(tuple(out))!r}: not Hurwitz (need Re < 0 for every pole)")
+    poly_from_roots(np.array(out, dtype=complex)) if out else None  # conjugate pairs, or ValueError
+    return tuple(out)
+
+
+def _toml_value(value):
+    """A settings value as TOML can hold it: tuples as lists, a complex number as the pair [re, im]."""
+    if isinstance(value, tuple):
+        return [_toml_value(v) for v in value]
+    if isinstance(value, complex):
+        return [value.real, value.imag]
+    if isinstance(value, dict):
+        return dict(sorted(value.items()))
+    return value
+
+
 def _int(name: str, value, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         if isinstance(value, float) and value.is_integer():
@@ -67,11 +119,26 @@ def _int(name: str, value, minimum: int) -> int:
     return int(value)
 
 
+def _default(f):
+    """The default value of a dataclass field (``MISSING`` when it has none)."""
+    if f.default is not MISSING:
+        return f.default
+    if f.default_factory is not MISSING:
+        return f.default_factory()
+    return MISSING
+
+
 class _Settings:
-    """Shared dict conversion for the TOML round trip."""
+    """Shared dict conversion for the TOML round trip.
+
+    A field named in ``omit_default`` is left out of ``to_dict`` while it holds its default (an optional
+    setting that is not used), so a design file lists only the options it uses; ``None`` is always left out.
+    """
+
+    omit_default: frozenset = frozenset()
 
     def to_dict(self) -> dict:
-        """The section as a TOML-ready table (tuples as lists, dicts sorted by key).
+        """The section as a TOML-ready table (tuples as lists, dicts sorted by key, complex poles as [re, im]).
 
         Returns
         -------
@@ -80,12 +147,28 @@ class _Settings:
         out = {}
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, tuple):
-                v = list(v)
-            elif isinstance(v, dict):
-                v = dict(sorted(v.items()))
-            out[f.name] = v
+            if v is None or (f.name in self.omit_default and v == _default(f)):
+                continue
+            out[f.name] = _toml_value(v)
         return out
+
+    @classmethod
+    def merged(cls, current: dict, change: dict) -> dict:
+        """The table of this section after ``Design.with_`` changes some of its keys.
+
+        Parameters
+        ----------
+        current : dict
+            The section's table now (``to_dict``).
+        change : dict
+            The keys to replace.
+
+        Returns
+        -------
+        dict
+            ``{**current, **change}`` (a section may override this, e.g. when a key spells the whole section).
+        """
+        return {**current, **change}
 
     @classmethod
     def from_dict(cls, data: dict):
@@ -155,42 +238,148 @@ class PlantSettings(_Settings):
 
 @dataclass(frozen=True)
 class TimingSettings(_Settings):
-    """Sampling period h, one-way delay T = m h, and RK4 sub-steps per sample.
+    """Sampling period h, the network delays, RK4 sub-steps per sample and the start-up of the controller.
+
+    The sensor-to-controller delay is T_sc = m_sc h and the controller-to-actuator delay T_ca = m_ca h; each
+    defaults to T (the same delay both ways). The controller predicts over M = m_sc + m_ca samples.
 
     Parameters
     ----------
     h : float
         Sampling period [s] (> 0).
-    T : float
-        One-way network delay [s], an integer multiple of h (>= 0).
+    T : float, optional
+        One-way network delay [s], an integer multiple of h (>= 0): the default of T_sc and T_ca. May be
+        omitted when both are given.
     rk4_substeps : int
         RK4 steps per period, in the plant and the observer (>= 1).
+    T_sc, T_ca : float, optional
+        Sensor-to-controller and controller-to-actuator delay [s], integer multiples of h (>= 0).
+    startup : {"hold", "fill"}
+        ``"hold"``: the controller sends u = 0 and keeps its state until the first measurement arrives, whose
+        value becomes the estimate's first coordinate. ``"fill"``: the controller runs from the first step on
+        (the sensor line of the loop starts filled with y(0)); the behaviour of ncskit-design/1.
+    settle : float
+        With ``"hold"``: seconds (an integer multiple of h, >= 0) after the first measurement during which the
+        observer runs while the controller still sends u = 0.
 
     Examples
     --------
     >>> TimingSettings(h=0.001, T=0.05).m
     50
+    >>> t = TimingSettings(h=0.001, T_sc=0.02, T_ca=0.03)
+    >>> t.m_sc, t.m_ca, t.M
+    (20, 30, 50)
     """
 
     section = "timing"
+    omit_default = frozenset({"settle"})
     h: float
-    T: float
+    T: float | None = None
     rk4_substeps: int = 1
+    T_sc: float | None = None
+    T_ca: float | None = None
+    startup: str = "hold"
+    settle: float = 0.0
 
     def __post_init__(self):
         h = _scalar("timing.h", self.h, positive=True)
-        T = _scalar("timing.T", self.T, nonneg=True)
-        ratio = T / h
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
-            raise ValueError(f"timing.T = {T!r}: not an integer multiple of h = {h!r} (T/h = {ratio:.12g})")
         object.__setattr__(self, "h", h)
-        object.__setattr__(self, "T", T)
+        T, T_sc, T_ca = (self._samples(name, getattr(self, name)) for name in ("T", "T_sc", "T_ca"))
+        if T is None and (T_sc is None or T_ca is None):
+            raise ValueError("timing.T: required unless both T_sc and T_ca are given")
+        sc = T_sc if T_sc is not None else T
+        ca_ = T_ca if T_ca is not None else T
+        if T is not None and T_sc is not None and T_ca is not None and not T[1] == T_sc[1] == T_ca[1]:
+            raise ValueError(f"timing.T = {T[0]!r}: T_sc = {T_sc[0]!r} and T_ca = {T_ca[0]!r} are both given, so T "
+                             "sets neither; give T_sc and T_ca alone")
+        # one spelling per design: equal delays are T alone, unequal ones T_sc and T_ca alone
+        if sc[1] == ca_[1]:
+            object.__setattr__(self, "T", sc[0])
+            object.__setattr__(self, "T_sc", None)
+            object.__setattr__(self, "T_ca", None)
+        else:
+            object.__setattr__(self, "T", None)
+            object.__setattr__(self, "T_sc", sc[0])
+            object.__setattr__(self, "T_ca", ca_[0])
         object.__setattr__(self, "rk4_substeps", _int("timing.rk4_substeps", self.rk4_substeps, 1))
+        if self.startup not in STARTUPS:
+            raise ValueError(f"timing.startup = {self.startup!r}: must be one of {STARTUPS}")
+        settle = self._samples("settle", self.settle)
+        object.__setattr__(self, "settle", settle[0])
+        if settle[1] > 0 and self.startup != "hold":
+            raise ValueError(f"timing.settle = {settle[0]!r}: only with startup = 'hold' (startup is {self.startup!r})")
+
+    @classmethod
+    def merged(cls, current: dict, change: dict) -> dict:
+        """The timing table after ``Design.with_``: a new T alone sets both delays (dropping T_sc and T_ca), new
+        T_sc and T_ca together replace T.
+
+        Parameters
+        ----------
+        current : dict
+            The section's table now.
+        change : dict
+            The keys to replace.
+
+        Returns
+        -------
+        dict
+        """
+        given = {key for key in ("T", "T_sc", "T_ca") if key in change}
+        if given == {"T"}:
+            current = {k: v for k, v in current.items() if k not in ("T_sc", "T_ca")}
+        elif given == {"T_sc", "T_ca"}:
+            current = {k: v for k, v in current.items() if k != "T"}
+        return {**current, **change}
+
+    def _samples(self, name: str, value):
+        """(seconds, samples) of a time that must be an integer multiple of h, or None when not given."""
+        if value is None:
+            return None
+        v = _scalar(f"timing.{name}", value, nonneg=True)
+        ratio = v / self.h
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+            raise ValueError(f"timing.{name} = {v!r}: not an integer multiple of h = {self.h!r} "
+                             f"({name}/h = {ratio:.12g})")
+        return v, int(round(ratio))
+
+    @property
+    def sensor_delay(self) -> float:
+        """T_sc [s], the delay from the sensor to the controller."""
+        return self.T if self.T_sc is None else self.T_sc
+
+    @property
+    def actuator_delay(self) -> float:
+        """T_ca [s], the delay from the controller to the actuator."""
+        return self.T if self.T_ca is None else self.T_ca
+
+    @property
+    def m_sc(self) -> int:
+        """Sensor-to-controller delay in samples, T_sc = m_sc h."""
+        return int(round(self.sensor_delay / self.h))
+
+    @property
+    def m_ca(self) -> int:
+        """Controller-to-actuator delay in samples, T_ca = m_ca h."""
+        return int(round(self.actuator_delay / self.h))
+
+    @property
+    def M(self) -> int:
+        """The prediction horizon in samples, M = m_sc + m_ca (2m for equal delays)."""
+        return self.m_sc + self.m_ca
 
     @property
     def m(self) -> int:
-        """Delay in samples, T = m h."""
-        return int(round(self.T / self.h))
+        """The one-way delay in samples, T = m h (only for equal delays; see ``m_sc``, ``m_ca``)."""
+        if self.m_sc != self.m_ca:
+            raise ValueError(f"timing: T_sc = {self.sensor_delay!r} and T_ca = {self.actuator_delay!r} differ, so there "
+                             "is no single one-way delay m; use m_sc, m_ca or M")
+        return self.m_sc
+
+    @property
+    def settle_steps(self) -> int:
+        """The settling time in samples, settle / h."""
+        return int(round(self.settle / self.h))
 
     def sample_times(self, t_final: float) -> np.ndarray:
         """The sample times t_k = k h of a run of ``t_final`` seconds, N = round(t_final / h) of them.
@@ -243,6 +432,11 @@ class CompanionSettings(_Settings):
         """Monic coefficients [1, a1, ..., an] of the polynomial with these roots."""
         return poly_from_roots(self.poles)
 
+    @property
+    def matrix(self) -> np.ndarray:
+        """The companion matrix A_s of ``poly`` (``polynomials.companion``)."""
+        return companion(self.poly)
+
 
 @dataclass(frozen=True)
 class BasisSettings(_Settings):
@@ -256,6 +450,8 @@ class BasisSettings(_Settings):
         Centres per coordinate; l = prod(points) centres in all.
     widths : tuple of float
         Gaussian width per coordinate (> 0).
+    normalized : bool
+        Use the normalized basis Phi_i(x) / sum_j Phi_j(x) (the values sum to 1 at every x).
 
     Examples
     --------
@@ -264,10 +460,12 @@ class BasisSettings(_Settings):
     """
 
     section = "basis"
+    omit_default = frozenset({"normalized"})
     lo: tuple[float, ...]
     hi: tuple[float, ...]
     points: tuple[int, ...]
     widths: tuple[float, ...]
+    normalized: bool = False
 
     def __post_init__(self):
         lo = _tuple("basis.lo", self.lo)
@@ -284,32 +482,53 @@ class BasisSettings(_Settings):
         object.__setattr__(self, "hi", hi)
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "widths", w)
+        if not isinstance(self.normalized, (bool, np.bool_)):
+            raise ValueError(f"basis.normalized = {self.normalized!r}: must be true or false")
+        object.__setattr__(self, "normalized", bool(self.normalized))
 
 
 @dataclass(frozen=True)
 class ObserverSettings(_Settings):
-    """det(sI - A_o) = N(s)(s + alpha0); N has the given n-1 roots.
+    """The observer: the paper's (det(sI - A_o) = N(s)(s + alpha0)) or the extended observer with a disturbance state.
 
-    A design file may give ``poles = [...]`` (the n observer poles) instead: the fastest real pole
-    becomes -alpha0 and the others the roots of N (see ``from_poles``).
+    ``disturbance = "none"`` (the paper's observer): N has the given n-1 roots. A design file may give
+    ``poles = [...]`` (the n observer poles) instead: the fastest real pole becomes -alpha0 and the others the
+    roots of N (see ``from_poles``).
+
+    ``disturbance = "estimate"``: the observer also estimates a lumped disturbance d_hat; ``poles`` are the n+1
+    poles of its error matrix (``design.extended_observer``). ``filter_roots`` and ``alpha0`` are then needed
+    only by the adaptation law ``"observer_error"`` (its filter N(s)^-1).
 
     Parameters
     ----------
     filter_roots : tuple of float
         The n-1 roots of N(s) (Re < 0).
-    alpha0 : float
+    alpha0 : float, optional
         The remaining observer pole is -alpha0 (alpha0 > 0).
+    disturbance : {"none", "estimate"}
+        Whether the observer estimates a disturbance state.
+    poles : tuple
+        With ``"estimate"``: the n+1 poles of the extended observer (Re < 0; a complex pole as a complex
+        number, or in a design file as the pair [re, im], in conjugate pairs).
+    d_max : float
+        With ``"estimate"``: the rollout and the control law use clip(d_hat, -d_max, d_max) (> 0; inf: no
+        clip).
 
     Examples
     --------
     >>> ObserverSettings.from_poles([-100.0, -200.0])
-    ObserverSettings(filter_roots=(-100.0,), alpha0=200.0)
+    ObserverSettings(filter_roots=(-100.0,), alpha0=200.0, disturbance='none', poles=(), d_max=inf)
+    >>> ObserverSettings(disturbance="estimate", poles=(-140.0, -161.0, -182.0)).alpha0 is None
+    True
     """
 
     section = "observer"
-    whole_section_keys = {"poles"}
-    filter_roots: tuple[float, ...]
-    alpha0: float
+    omit_default = frozenset({"disturbance", "poles", "d_max"})
+    filter_roots: tuple[float, ...] = ()
+    alpha0: float | None = None
+    disturbance: str = "none"
+    poles: tuple = ()
+    d_max: float = math.inf
 
     @classmethod
     def from_poles(cls, poles) -> "ObserverSettings":
@@ -340,7 +559,7 @@ class ObserverSettings(_Settings):
 
     @classmethod
     def from_dict(cls, data: dict):
-        """The section from its TOML table: ``filter_roots`` and ``alpha0``, or ``poles`` alone.
+        """The section from its TOML table: ``filter_roots`` and ``alpha0``, or ``poles`` alone, or the extended observer.
 
         Parameters
         ----------
@@ -351,22 +570,82 @@ class ObserverSettings(_Settings):
         -------
         ObserverSettings
         """
-        if "poles" in data:
-            extra = set(data) - {"poles"}
+        if "poles" in data and data.get("disturbance", "none") == "none":
+            extra = set(data) - {"poles", "disturbance"}
             if extra:
                 raise ValueError(f"[observer] give either poles or filter_roots/alpha0, not both (also got {sorted(extra)!r})")
             return cls.from_poles(data["poles"])
         return super().from_dict(data)
 
+    @classmethod
+    def merged(cls, current: dict, change: dict) -> dict:
+        """The observer table after ``Design.with_``: with ``disturbance = "none"``, ``poles`` (the n observer poles)
+        replaces the whole section, and switching the disturbance estimate off drops its poles and d_max.
+
+        Parameters
+        ----------
+        current : dict
+            The section's table now.
+        change : dict
+            The keys to replace.
+
+        Returns
+        -------
+        dict
+        """
+        disturbance = change.get("disturbance", current.get("disturbance", "none"))
+        if disturbance == "none":
+            if "poles" in change:
+                return dict(change)
+            if current.get("disturbance", "none") != "none":
+                current = {k: v for k, v in current.items() if k not in ("poles", "d_max")}
+        return {**current, **change}
+
+    @property
+    def estimates_disturbance(self) -> bool:
+        """The observer has the disturbance state d_hat (``disturbance = "estimate"``)."""
+        return self.disturbance == "estimate"
+
+    @property
+    def has_filter(self) -> bool:
+        """``filter_roots`` and ``alpha0`` are given, so the paper's observer gains and the filter N(s)^-1 exist."""
+        return self.alpha0 is not None
+
     def __post_init__(self):
-        object.__setattr__(self, "filter_roots", _tuple("observer.filter_roots", self.filter_roots))
-        require_hurwitz("observer.filter_roots", poly_from_roots(self.filter_roots))
-        object.__setattr__(self, "alpha0", _scalar("observer.alpha0", self.alpha0, positive=True))
+        if self.disturbance not in DISTURBANCE_MODES:
+            raise ValueError(f"observer.disturbance = {self.disturbance!r}: must be one of {DISTURBANCE_MODES}")
+        roots = _tuple("observer.filter_roots", self.filter_roots) if len(self.filter_roots) else ()
+        object.__setattr__(self, "filter_roots", roots)
+        require_hurwitz("observer.filter_roots", poly_from_roots(roots))
+        if self.alpha0 is not None:
+            object.__setattr__(self, "alpha0", _scalar("observer.alpha0", self.alpha0, positive=True))
+        elif self.disturbance == "none":
+            raise ValueError("observer.alpha0: required (or give observer.poles)")
+        elif roots:
+            raise ValueError(f"observer.filter_roots = {list(roots)!r}: given without alpha0 (the filter's observer "
+                             "needs both)")
+        object.__setattr__(self, "poles", _poles("observer.poles", self.poles) if len(self.poles) else ())
+        object.__setattr__(self, "d_max", _limit("observer.d_max", self.d_max))
+        if self.disturbance == "estimate":
+            if not self.poles:
+                raise ValueError("observer.poles: required with disturbance = 'estimate' (the n+1 poles of the "
+                                 "extended observer)")
+        else:
+            if self.poles:
+                raise ValueError(f"observer.poles = {_toml_value(self.poles)!r}: with disturbance = 'none' the poles "
+                                 "are read as filter_roots/alpha0 (give them alone)")
+            if self.d_max != math.inf:
+                raise ValueError(f"observer.d_max = {self.d_max!r}: only with disturbance = 'estimate'")
 
 
 @dataclass(frozen=True)
 class AdaptationSettings(_Settings):
-    """Adaptive law W' = Proj(Gamma [psi_f y~ - sigma (W - W0)]), Gamma = gamma I.
+    """The adaptive law of the weights W, with its projection around the prior W0.
+
+    ``law = "observer_error"`` (the paper's): W' = Proj(Gamma [psi_f y~ - sigma (W - W0)]), Gamma = gamma I,
+    psi_f the regressor filtered by N(s)^-1. ``law = "disturbance"`` (needs ``observer.disturbance =
+    "estimate"``): each step W <- Proj(W + s - h gamma sigma (W - W0)) with the learning step
+    s = h gamma psi d_hat_c / (1 + ||psi||^2), scaled down so that |psi^T s| <= h rate_limit.
 
     ``projection = "box"`` keeps ``|W_i - W0_i| <= rho``; ``"ball"`` keeps ``||W - W0|| <= rho`` (rho, the
     projection radius). An empty ``prior`` means W0 = 0.
@@ -387,6 +666,11 @@ class AdaptationSettings(_Settings):
         Its radius (> 0).
     prior : tuple of float
         W0, one value per weight (empty: zeros).
+    law : {"observer_error", "disturbance"}
+        What drives the learning: the filtered observer error, or the disturbance estimate d_hat.
+    rate_limit : float
+        With ``law = "disturbance"``: the most the model may change at the current point per second (> 0; inf:
+        no limit).
 
     Examples
     --------
@@ -395,6 +679,7 @@ class AdaptationSettings(_Settings):
     """
 
     section = "adaptation"
+    omit_default = frozenset({"law", "rate_limit"})
     learn: str = "f_and_g"
     g_c: float = 1.0
     gamma: float = 2e4
@@ -402,6 +687,8 @@ class AdaptationSettings(_Settings):
     projection: str = "box"
     rho: float = 50.0
     prior: tuple[float, ...] = ()
+    law: str = "observer_error"
+    rate_limit: float = math.inf
 
     def __post_init__(self):
         if self.learn not in LEARN_MODES:
@@ -413,33 +700,38 @@ class AdaptationSettings(_Settings):
         object.__setattr__(self, "sigma", _scalar("adaptation.sigma", self.sigma, nonneg=True))
         object.__setattr__(self, "rho", _scalar("adaptation.rho", self.rho, positive=True))
         object.__setattr__(self, "prior", _tuple("adaptation.prior", self.prior) if len(self.prior) else ())
+        if self.law not in ADAPTATION_LAWS:
+            raise ValueError(f"adaptation.law = {self.law!r}: must be one of {ADAPTATION_LAWS}")
+        object.__setattr__(self, "rate_limit", _limit("adaptation.rate_limit", self.rate_limit))
+        if self.rate_limit != math.inf and self.law != "disturbance":
+            raise ValueError(f"adaptation.rate_limit = {self.rate_limit!r}: only with law = 'disturbance'")
 
 
 @dataclass(frozen=True)
 class PredictorSettings(_Settings):
-    """Which predictor, and in how many input blocks the 2T rollout integrates.
+    """Which predictor, and the length of the input blocks of the rollout over the horizon of M samples.
 
     Parameters
     ----------
     kind : str
         A registered predictor kind (``ncskit.design.predictors``).
-    blocks : int
-        Rollout blocks over the horizon of 2m samples (must divide 2m); each block holds the mean of its
-        inputs over ``timing.rk4_substeps`` RK4 steps.
+    block : int
+        Samples per rollout block (must divide the horizon M = m_sc + m_ca); each block holds the mean of its
+        inputs over ``timing.rk4_substeps`` RK4 steps over block h.
 
     Examples
     --------
-    >>> PredictorSettings(kind="smith").blocks
-    20
+    >>> PredictorSettings(kind="smith").block
+    1
     """
 
     section = "predictor"
     kind: str = "rollout"
-    blocks: int = 20
+    block: int = 1
 
     def __post_init__(self):
         predictor_kind(self.kind)  # ValueError naming the registered kinds
-        object.__setattr__(self, "blocks", _int("predictor.blocks", self.blocks, 1))
+        object.__setattr__(self, "block", _int("predictor.block", self.block, 1))
 
 
 @dataclass(frozen=True)
@@ -454,6 +746,10 @@ class ControllerSettings(_Settings):
         Sliding gain (> 0).
     g_lo : float
         Lower end of the clip of g_hat (> 0).
+    shaping_poles : tuple
+        Optional n poles (Re < 0; complex ones in conjugate pairs, in a design file as [re, im]): with
+        ``timing.startup = "hold"`` the controller tracks x_d + o from the step its control starts, o the
+        error at that step decaying with these poles (``design.shaping``). Empty: no shaping.
 
     Examples
     --------
@@ -462,9 +758,11 @@ class ControllerSettings(_Settings):
     """
 
     section = "controller"
+    omit_default = frozenset({"shaping_poles"})
     lam: tuple[float, ...]
     k: float
     g_lo: float
+    shaping_poles: tuple = ()
 
     def __post_init__(self):
         lam = _tuple("controller.lam", self.lam) if len(self.lam) else ()
@@ -473,6 +771,8 @@ class ControllerSettings(_Settings):
         require_hurwitz("controller.lam (s^(n-1) + lam_{n-1} s^(n-2) + ... + lam_1)", poly)
         object.__setattr__(self, "k", _scalar("controller.k", self.k, positive=True))
         object.__setattr__(self, "g_lo", _scalar("controller.g_lo", self.g_lo, positive=True))
+        shaping = _poles("controller.shaping_poles", self.shaping_poles) if len(self.shaping_poles) else ()
+        object.__setattr__(self, "shaping_poles", shaping)
 
     @property
     def Lambda(self) -> np.ndarray:

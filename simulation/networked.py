@@ -1,8 +1,10 @@
 """The networked closed loop run through the design's CasADi rollout (shift-register delays, ZOH).
 
-The delays are exact: T = m h, the sensor-to-controller and controller-to-actuator lines are
-shift registers of m samples inside the loop state (``design.loop_layout``), and the actuator
-holds each applied input over one period (zero-order hold, RK4 over h in ``design.plant_step``).
+The delays are exact: T_sc = m_sc h and T_ca = m_ca h, the sensor-to-controller and
+controller-to-actuator lines are shift registers of m_sc and m_ca samples inside the loop state
+(``design.loop_layout``), and the actuator holds each applied input over one period (zero-order hold,
+RK4 over h in ``design.plant_step``). A measurement may be dropped (``simulate(..., valid=...)``); with
+``timing.startup = "hold"`` none arrives before step m_sc (the sensor line starts empty).
 ``simulate`` evaluates that loop either with CasADi's virtual machine (``backend="vm"``, the
 design's ``loop_rollout``) or as compiled C (``backend="compiled"``, ``simulation.compiled``).
 """
@@ -13,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ncskit.design.closed_loop import controller_layout, initial_loop_state, loop_layout, loop_rollout
+from ncskit.design.closed_loop import controller_layout, initial_loop_state, loop_layout, loop_rollout, loop_step
 from ncskit.design.layout import diag_layout
 
 __all__ = ["Trajectory", "simulate", "simulate_scenario", "tracking_metrics", "BACKENDS"]
@@ -25,10 +27,11 @@ BACKENDS = ("vm", "compiled")
 class Trajectory:
     """One simulated run. Arrays are indexed by sample k (time t_k = k h, state before step k).
 
-    ``x_delayed_ref`` is x_d(t - T), the target of eq. (5); ``observer_error`` is
-    ||xi(t_k) - xi_hat(t_k)|| = ||x(t_k - T) - xi_hat_k|| (NaN for the first m samples);
-    ``prediction_error`` is ||x(t_k + T) - x_p(t_k)|| (NaN for the last m samples);
-    ``tracking_norm`` is ||x(t_k) - x_d(t_k - T)||. Where an error is defined but the run has
+    ``x_delayed_ref`` is x_d(t - T_ca), the target of eq. (5) (the control computed at t_k against x_d(t_k)
+    acts at t_k + T_ca); ``observer_error`` is
+    ||xi(t_k) - xi_hat(t_k)|| = ||x(t_k - T_sc) - xi_hat_k|| (NaN for the first m_sc samples);
+    ``prediction_error`` is ||x(t_k + T_ca) - x_p(t_k)|| (NaN for the last m_ca samples);
+    ``tracking_norm`` is ||x(t_k) - x_d(t_k - T_ca)||. Where an error is defined but the run has
     diverged (a NaN or inf state) it is inf, never NaN, so that no check mistakes it for undefined.
     ``ctrl`` (only with ``return_states=True``) holds the controller state before step k,
     one row per sample (``design.controller_layout``).
@@ -42,23 +45,25 @@ class Trajectory:
     t : (N,) array
         Sample times k h.
     x, xi_hat, x_p : (N, n) arrays
-        Plant state, observer estimate of x(t - T) and prediction of x(t + T).
+        Plant state, observer estimate of x(t - T_sc) and prediction of x(t + T_ca).
     u, u_applied : (N,) arrays
-        Control computed at t_k and the input the plant receives (u delayed by T).
+        Control computed at t_k and the input the plant receives (u delayed by T_ca).
     y_m, y_tilde : (N,) arrays
-        Measurement the controller sees (y delayed by T) and the innovation.
+        Measurement the controller sees (y delayed by T_sc) and the innovation.
     W_norm : (N,) array
         ||W_hat||.
     x_delayed_ref : (N, n) array
-        x_d(t - T).
+        x_d(t - T_ca).
     disturbance : (N,) array
         The samples d_k.
-    m : int
-        Delay in samples.
+    m_sc, m_ca : int
+        The sensor-to-controller and controller-to-actuator delays in samples.
     wall_time : float
         Seconds the run took (building the loop excluded).
     ctrl : (N, size) array, optional
         Controller states before each step.
+    valid : (N,) array, optional
+        The validity sequence the run was given (None: every measurement that reached the controller).
 
     Examples
     --------
@@ -81,40 +86,50 @@ class Trajectory:
     W_norm: np.ndarray
     x_delayed_ref: np.ndarray
     disturbance: np.ndarray
-    m: int
+    m_sc: int
+    m_ca: int
     wall_time: float
     ctrl: np.ndarray | None = None
+    valid: np.ndarray | None = None
+
+    @property
+    def m(self) -> int:
+        """The one-way delay in samples (equal delays only; see ``m_sc``, ``m_ca``)."""
+        if self.m_sc != self.m_ca:
+            raise ValueError(f"trajectory: m_sc = {self.m_sc} and m_ca = {self.m_ca} differ, so there is no single "
+                             "one-way delay m")
+        return self.m_sc
 
     @property
     def tracking_error(self) -> np.ndarray:
-        """y - y_d(t - T)."""
+        """y - y_d(t - T_ca)."""
         return self.x[:, 0] - self.x_delayed_ref[:, 0]
 
     @property
     def tracking_norm(self) -> np.ndarray:
-        """||x(t) - x_d(t - T)|| (inf once diverged)."""
+        """||x(t) - x_d(t - T_ca)|| (inf once diverged)."""
         return error_norms(self.x - self.x_delayed_ref)
 
     @property
     def observer_error(self) -> np.ndarray:
-        """||x(t_k - T) - xi_hat_k||, NaN for the first m samples."""
-        m, N = self.m, self.t.size
+        """||x(t_k - T_sc) - xi_hat_k||, NaN for the first m_sc samples."""
+        m, N = self.m_sc, self.t.size
         out = np.full(N, np.nan)
         out[m:] = error_norms(self.x[: N - m] - self.xi_hat[m:])
         return out
 
     @property
     def prediction_error(self) -> np.ndarray:
-        """||x(t_k + T) - x_p(t_k)||, NaN for the last m samples."""
-        m, N = self.m, self.t.size
+        """||x(t_k + T_ca) - x_p(t_k)||, NaN for the last m_ca samples."""
+        m, N = self.m_ca, self.t.size
         out = np.full(N, np.nan)
         out[: N - m] = error_norms(self.x[m:] - self.x_p[: N - m])
         return out
 
     @property
     def xi(self) -> np.ndarray:
-        """xi(t_k) = x(t_k - T), with the plant at rest at x(0) before t = 0 (the loop's initial state)."""
-        m = self.m
+        """xi(t_k) = x(t_k - T_sc), with the plant at rest at x(0) before t = 0 (the loop's initial state)."""
+        m = self.m_sc
         return np.vstack([np.repeat(self.x[:1], m, axis=0), self.x[: self.t.size - m]]) if m else self.x.copy()
 
 
@@ -140,18 +155,31 @@ def error_norms(diff: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(e), e, np.inf)
 
 
-def _rollout(design, N, backend, with_states=True):
+def _rollout(design, N, backend, with_states=True, with_valid=False):
     if backend == "vm":
-        return loop_rollout(design, N)
+        return loop_rollout(design, N, with_valid)
     if backend == "compiled":
-        from .compiled import compiled_rollout
+        from .compiled import CompiledLoop, compiled_rollout
 
-        return compiled_rollout(design, N, with_states=with_states)
+        if not with_valid:
+            return compiled_rollout(design, N, with_states=with_states)
+        loop = CompiledLoop(design, step=loop_step(design, with_valid=True), key="valid")
+        return lambda state0, R, D: loop.run(state0, R, D, with_states)
     raise ValueError(f"backend = {backend!r}: must be one of {BACKENDS}")
 
 
+def _valid_samples(valid, N: int) -> np.ndarray:
+    v = np.asarray(valid)
+    if v.dtype == bool:
+        v = v.astype(float)
+    v = np.asarray(v, dtype=float)
+    if v.shape != (N,) or not np.all((v == 0.0) | (v == 1.0)):
+        raise ValueError(f"valid: need {N} flags, each 0 or 1 (got shape {v.shape})")
+    return v
+
+
 def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturbance=None, *,
-             reference=None, return_states: bool = False, backend: str = "vm") -> Trajectory:
+             reference=None, return_states: bool = False, backend: str = "vm", valid=None) -> Trajectory:
     """Run the networked loop of ``design`` from ``x0`` for ``t_final`` seconds.
 
     Parameters
@@ -170,6 +198,10 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         evaluate a certificate's Lyapunov function.
     backend : {"vm", "compiled"}
         CasADi virtual machine, or the same graph compiled to C (``simulation.compiled``).
+    valid : array of 0/1, optional
+        valid[k] = 0 drops the measurement of controller step k (the observer runs open loop). Default: every
+        measurement arrives (with ``timing.startup = "hold"`` none arrives before step m_sc, whatever
+        ``valid`` says).
 
     Returns
     -------
@@ -181,8 +213,11 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     >>> traj = simulate(pendulum_design().with_(predictor={"kind": "true_model"}), t_final=0.5)
     >>> bool(np.all(np.isfinite(traj.x))), traj.kind
     (True, 'true_model')
+    >>> dropped = simulate(pendulum_design(), t_final=0.2, valid=np.arange(200) % 10 != 9)
+    >>> bool(np.all(dropped.y_tilde[59::10] == 0.0))
+    True
     """
-    T, n = design.timing.T, design.n
+    T_ca, n = design.timing.actuator_delay, design.n
     t_final = design.scenario.t_final if t_final is None else float(t_final)
     if not np.isfinite(t_final) or t_final <= 0:
         raise ValueError(f"t_final = {t_final!r}: must be a positive finite time")
@@ -198,8 +233,12 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         raise ValueError(f"disturbance has shape {D.shape}; need ({N},) samples for t_final = {t_final}")
     if not np.all(np.isfinite(D)):
         raise ValueError("disturbance: samples must be finite (no NaN or inf)")
+    if valid is not None:
+        valid = _valid_samples(valid, N)
+        R = np.vstack([R, valid[None, :]])
     state0 = initial_loop_state(design, x0, xhat0)
-    rollout = _rollout(design, N, backend, return_states)  # building/loading is not part of the run's time
+    # building/loading is not part of the run's time
+    rollout = _rollout(design, N, backend, return_states, valid is not None)
     start = time.perf_counter()
     S, G = rollout(state0, R, D[None, :])
     wall = time.perf_counter() - start
@@ -222,11 +261,13 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         y_m=lay.get(G, "y_m")[:, 0],
         y_tilde=lay.get(G, "y_tilde")[:, 0],
         W_norm=lay.get(G, "W_norm")[:, 0],
-        x_delayed_ref=reference.vector(t - T, n)[:n].T,
+        x_delayed_ref=reference.vector(t - T_ca, n)[:n].T,
         disturbance=D,
-        m=design.timing.m,
+        m_sc=design.timing.m_sc,
+        m_ca=design.timing.m_ca,
         wall_time=wall,
         ctrl=ctrl,
+        valid=valid,
     )
 
 
@@ -264,8 +305,8 @@ def simulate_scenario(design, scenario, *, return_states: bool = False, backend:
 def tracking_metrics(traj: Trajectory, after: float = 10.0) -> dict:
     """Steady-state figures after ``after`` seconds.
 
-    ``max_tracking`` and ``rms_tracking`` of y - y_d(t - T), ``max_tracking_norm`` of
-    ||x - x_d(t - T)||, ``max_observer`` and ``max_prediction`` (over the samples where they are
+    ``max_tracking`` and ``rms_tracking`` of y - y_d(t - T_ca), ``max_tracking_norm`` of
+    ||x - x_d(t - T_ca)||, ``max_observer`` and ``max_prediction`` (over the samples where they are
     defined), ``max_u`` over the whole run, and the run's ``wall_time``. A run whose state went
     non-finite reports inf for every error (and for max_u if u did).
 

@@ -72,7 +72,8 @@ DATA = Path(__file__).resolve().parent / "data"
 
 
 def test_format_1_file_is_read_with_a_one_line_notice(tmp_path):
-    """A file of ncskit-design/1 ([model], predictor.substeps, adaptation.radius) still loads, as the same design."""
+    """A file of ncskit-design/1 ([model], predictor.substeps, adaptation.radius) still loads, as the same design
+    (its start-up is today's "fill", its substeps = 5 over the horizon of 100 samples are blocks of 20)."""
     old = DATA / "pendulum_format1.toml"
     assert 'format = "ncskit-design/1"' in old.read_text() and "[model]" in old.read_text()
     with pytest.warns(DesignFormatWarning) as caught:
@@ -80,12 +81,13 @@ def test_format_1_file_is_read_with_a_one_line_notice(tmp_path):
     assert len(caught) == 1
     message = str(caught[0].message)
     assert "\n" not in message and caught[0].filename == str(old)
-    for rename in ("[model] -> [companion]", "predictor.substeps -> predictor.blocks",
-                   "adaptation.radius -> adaptation.rho"):
+    for rename in ("[model] -> [companion]", "predictor.substeps = 5 -> predictor.block = 20",
+                   "adaptation.radius -> adaptation.rho", 'timing.startup = "fill"'):
         assert rename in message
     new = load_design(EXAMPLES / "pendulum.toml")
     assert design == new and design.hash == new.hash
-    assert design.companion.poles == (-0.1, -0.1) and design.predictor.blocks == 5 and design.adaptation.rho == 0.005
+    assert design.companion.poles == (-0.1, -0.1) and design.predictor.block == 20 and design.adaptation.rho == 0.005
+    assert design.timing.startup == "fill"
     # saving writes the current format, which reads back without a notice
     path = save_design(design, tmp_path / "upgraded.toml")
     assert f'format = "{DESIGN_FORMAT}"' in path.read_text() and "[companion]" in path.read_text()
@@ -112,8 +114,11 @@ def test_format_2_file_must_use_the_new_names(tmp_path):
     bad.write_text(text.replace("[companion]", "[model]"))
     with pytest.raises(ValueError, match=r"unknown section\(s\) \['model'\]"):
         load_design(bad)
-    bad.write_text(text.replace("blocks = 5", "substeps = 5"))
+    bad.write_text(text.replace("block = 20", "substeps = 5"))
     with pytest.raises(ValueError, match=r"\[predictor\] unknown key\(s\) \['substeps'\]"):
+        load_design(bad)
+    bad.write_text(text.replace("block = 20", "blocks = 5"))
+    with pytest.raises(ValueError, match=r"\['blocks'\].*predictor.blocks to predictor.block = M / blocks"):
         load_design(bad)
     bad.write_text(text.replace(DESIGN_FORMAT, "ncskit-design/9"))
     with pytest.raises(ValueError, match="format = 'ncskit-design/9'"):
@@ -125,9 +130,44 @@ def test_format_2_file_must_use_the_new_names(tmp_path):
 
 
 def test_old_names_in_python_are_refused_naming_the_new_one(pendulum):
-    with pytest.raises(ValueError, match=r"unknown key\(s\) \['substeps'\].*renamed predictor.substeps to predictor.blocks"):
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['substeps'\].*predictor.substeps to predictor.block = M"):
         pendulum.with_(predictor={"substeps": 10})
     with pytest.raises(ValueError, match=r"unknown section 'model'.*renamed \[model\] to \[companion\]"):
         pendulum.with_(model={"poles": [-1.0, -1.0]})
     assert not hasattr(pendulum, "model") and "model" not in pendulum.to_dict()
 
+
+
+def test_format_1_defaults_convert_too(tmp_path):
+    """A /1 file without substeps had 20 blocks; one whose substeps do not divide 2T/h is refused."""
+    text = (DATA / "pendulum_format1.toml").read_text()
+    plain = tmp_path / "plain.toml"
+    plain.write_text(text.replace("substeps = 5\n", ""))
+    with pytest.warns(DesignFormatWarning, match="predictor.substeps = 20 -> predictor.block = 5"):
+        assert load_design(plain).predictor.block == 5
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("substeps = 5", "substeps = 7"))
+    with pytest.raises(ValueError, match="predictor.substeps = 7: must be an integer >= 1 dividing the horizon"):
+        load_design(bad)
+
+
+def test_new_settings_round_trip_and_stay_out_of_files_at_their_defaults(pendulum, tmp_path):
+    """The options of the extended controller survive save/load; at their defaults they are not written."""
+    data = pendulum.to_dict()
+    for section, key in [("timing", "T_sc"), ("timing", "T_ca"), ("timing", "settle"), ("observer", "disturbance"),
+                         ("observer", "poles"), ("observer", "d_max"), ("adaptation", "law"),
+                         ("adaptation", "rate_limit"), ("basis", "normalized"), ("controller", "shaping_poles")]:
+        assert key not in data[section], (section, key)
+    d = pendulum.with_(
+        timing={"T_sc": 0.03, "T_ca": 0.01, "startup": "hold", "settle": 0.02},
+        observer={"disturbance": "estimate", "poles": [-140.0, [-150.0, 10.0], [-150.0, -10.0]], "d_max": 5.0},
+        adaptation={"law": "disturbance", "rate_limit": 2.0, "gamma": 10.0},
+        basis={"normalized": True}, controller={"shaping_poles": [-3.0, -3.5]})
+    again = load_design(save_design(d, tmp_path / "new.toml"))
+    assert again == d and again.hash == d.hash
+    assert d.observer.poles == (-140.0, complex(-150.0, 10.0), complex(-150.0, -10.0))
+    assert d.timing.T is None and (d.timing.m_sc, d.timing.m_ca, d.timing.M) == (30, 10, 40)
+    # one spelling per design: equal delays are T alone
+    same = d.with_(timing={"T_sc": 0.02, "T_ca": 0.02})
+    assert same.timing.T == 0.02 and same.timing.T_sc is None and same.timing == same.with_(timing={"T": 0.02}).timing
+    assert d.with_(timing={"T": 0.04}).timing.M == 80

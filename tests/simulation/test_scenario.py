@@ -60,3 +60,42 @@ def test_scenario_validation():
 
     with pytest.raises(ValueError, match="t_final"):
         Scenario("x", -1.0, (0, 0), (0, 0), ReferenceSettings(0.1, 1.0))
+
+
+ESO = {"disturbance": "estimate", "poles": [-140.0, -161.0, -182.0]}
+
+
+def test_dropped_samples_from_a_validity_sequence(design):
+    """valid[k] = 0 drops the measurement of step k: the innovation is 0 there, and only there (after the
+    line filled); VM and compiled C agree bit for bit, with the validity row going through the compiled loop."""
+    N = 400
+    valid = (np.arange(N) % 7 != 3).astype(float)
+    vm = simulate(design, N * design.timing.h, valid=valid)
+    compiled = simulate(design, N * design.timing.h, valid=valid, backend="compiled")
+    assert np.all(vm.y_tilde[valid == 0] == 0.0) and np.all(vm.y_tilde[1:][valid[1:] == 1] != 0.0)  # y~(0) = 0
+    for name in ("x", "u", "x_p", "xi_hat", "y_tilde"):
+        np.testing.assert_array_equal(getattr(vm, name), getattr(compiled, name))
+    plain = simulate(design, N * design.timing.h)
+    assert not np.array_equal(plain.x, vm.x)
+    np.testing.assert_array_equal(simulate(design, N * design.timing.h, valid=np.ones(N, bool)).x, plain.x)
+    with pytest.raises(ValueError, match="valid: need 400 flags, each 0 or 1"):
+        simulate(design, N * design.timing.h, valid=np.full(N, 0.5))
+
+
+def test_hold_start_up_in_the_loop_vm_and_compiled(design):
+    """startup = "hold": nothing arrives before step m_sc, the controller sends 0 until then (and settle/h steps
+    more); unequal delays; VM and compiled C agree bit for bit."""
+    d = design.with_(timing={"startup": "hold", "settle": 0.01, "T_sc": 0.03, "T_ca": 0.02}, observer=ESO,
+                     adaptation={"law": "disturbance", "gamma": 10.0, "sigma": 0.0, "projection": "box", "rho": 1e3},
+                     controller={"lam": [15.0], "k": 15.0, "shaping_poles": [-3.0, -3.5]}, predictor={"block": 10})
+    vm = simulate(d, 1.0, x0=[0.1, 0.2], xhat0=[0.1, 0.0])
+    compiled = simulate(d, 1.0, x0=[0.1, 0.2], xhat0=[0.1, 0.0], backend="compiled")
+    start = d.timing.m_sc + d.timing.settle_steps
+    assert np.all(vm.u[:start] == 0.0) and vm.u[start] != 0.0
+    assert (vm.m_sc, vm.m_ca) == (30, 20)
+    for name in ("x", "u", "x_p", "xi_hat", "y_tilde"):
+        np.testing.assert_array_equal(getattr(vm, name), getattr(compiled, name))
+    with pytest.raises(ValueError, match="no single one-way delay"):
+        vm.m
+    # the target lags by T_ca: x(t) tracks x_d(t - T_ca)
+    np.testing.assert_array_equal(vm.x_delayed_ref, d.reference.vector(vm.t - 0.02, 2)[:2].T)
