@@ -19,6 +19,7 @@ from .basis import RBFBasis
 from .benchmarks import (
     BENCHMARK_DESIGNS,
     pendulum_design,
+    pendulum_eso_design,
     pendulum_fast_design,
     third_order_design,
     van_der_pol_design,
@@ -87,6 +88,7 @@ __all__ = [
     "BENCHMARK_DESIGNS",
     "pendulum_design",
     "pendulum_fast_design",
+    "pendulum_eso_design",
     "van_der_pol_design",
     "third_order_design",
     # plants

@@ -3,6 +3,9 @@
 - ``pendulum``: inverted pendulum on a cart, the usual adaptive-control benchmark.
 - ``van_der_pol``: a second-order Van der Pol-type oscillator with state-dependent input gain.
 - ``third_order``: n = 3, so that N(s) has degree 2 and b0 is non-trivial.
+
+``pendulum_fast`` and ``pendulum_eso`` are variants of the pendulum design (examples/pendulum_fast.toml and
+examples/pendulum_eso.toml).
 """
 from __future__ import annotations
 
@@ -12,7 +15,8 @@ import casadi as ca
 
 from .plant_registry import register_plant
 
-__all__ = ["pendulum_design", "pendulum_fast_design", "van_der_pol_design", "third_order_design", "BENCHMARK_DESIGNS"]
+__all__ = ["pendulum_design", "pendulum_fast_design", "pendulum_eso_design", "van_der_pol_design", "third_order_design",
+           "BENCHMARK_DESIGNS"]
 
 
 @register_plant("pendulum", defaults={"g_a": 9.8, "m_c": 1.0, "m": 0.1, "l": 0.5, "g_d": 1.5, "g0": 1.15})
@@ -231,6 +235,45 @@ def pendulum_fast_design():
     'rollout_innovation'
     """
     return pendulum_design().with_(predictor={"kind": "rollout_innovation"})
+
+
+def pendulum_eso_design():
+    """The pendulum with the extended controller: disturbance estimate, disturbance-driven learning, start-up hold.
+
+    ``pendulum_design()`` (same plant, delays, basis and identified prior) with
+
+    - the extended-state observer (``observer.disturbance = "estimate"``) with poles -140 (1, 1.15, 1.3): it
+      estimates the lumped disturbance d_hat, which the rollout holds over the horizon and the control law
+      cancels;
+    - the learning law driven by d_hat (``adaptation.law = "disturbance"``, gamma = 10 with the normalised step,
+      sigma = 0, a box of radius 1000 around the prior that does not bind);
+    - lam = k = 15;
+    - the start-up hold (``timing.startup = "hold"``) with 50 ms of settling and the reference shaping with poles
+      (-3, -3.5), so that a large initial error is taken out without saturating the actuator.
+
+    Empirical: outside the theorems of the certificate (``covered_by_proof`` fails for it). The extended
+    observer needs no filter N(s), so ``observer`` has no filter_roots/alpha0 (``design.gains`` is undefined).
+
+    Returns
+    -------
+    Design
+        The design of examples/pendulum_eso.toml.
+
+    Examples
+    --------
+    >>> d = pendulum_eso_design()
+    >>> d.observer.disturbance, d.adaptation.law, d.timing.startup
+    ('estimate', 'disturbance', 'hold')
+    """
+    from .design import Design
+
+    data = pendulum_design().to_dict()
+    data["timing"] = {**data["timing"], "startup": "hold", "settle": 0.05}
+    data["observer"] = {"disturbance": "estimate", "poles": [-140.0, -161.0, -182.0]}
+    data["adaptation"] = {**data["adaptation"], "law": "disturbance", "gamma": 10.0, "sigma": 0.0,
+                          "projection": "box", "rho": 1000.0}
+    data["controller"] = {**data["controller"], "lam": [15.0], "k": 15.0, "shaping_poles": [-3.0, -3.5]}
+    return Design.from_dict(data)
 
 
 BENCHMARK_DESIGNS = {"pendulum": pendulum_design, "van_der_pol": van_der_pol_design, "third_order": third_order_design}

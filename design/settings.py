@@ -523,7 +523,7 @@ class ObserverSettings(_Settings):
     """
 
     section = "observer"
-    omit_default = frozenset({"disturbance", "poles", "d_max"})
+    omit_default = frozenset({"filter_roots", "disturbance", "poles", "d_max"})
     filter_roots: tuple[float, ...] = ()
     alpha0: float | None = None
     disturbance: str = "none"

@@ -42,3 +42,20 @@ def test_no_compensation_loses_stability(pendulum, runs):
     m_true = tracking_metrics(runs["true_model"], after=10.0)
     assert m_none["max_tracking"] > 10 * m_true["max_tracking"], (m_none, m_true)
     assert m_none["max_u"] == pytest.approx(pendulum.plant.u_max)  # the actuator saturates
+
+
+def test_the_extended_controller_example():
+    """examples/pendulum_eso.toml: tracks the nominal pendulum to 3e-4 after 10 s (the paper's controller: 4e-3),
+    and from a large initial error (|x1| = 0.18, |x2| = 0.45, estimate velocity off by 0.45) its start-up hold,
+    settling and shaped reference keep u off the saturation."""
+    from pathlib import Path
+
+    from ncskit.design import load_design, pendulum_eso_design
+
+    design = pendulum_eso_design()
+    assert load_design(Path(__file__).resolve().parents[2] / "examples" / "pendulum_eso.toml") == design
+    nominal = tracking_metrics(simulate(design), after=10.0)
+    assert nominal["max_tracking"] < 3e-4, nominal
+    far = simulate(design, x0=[0.18, 0.45], xhat0=[0.18, 0.0])
+    m = tracking_metrics(far, after=10.0)
+    assert m["max_tracking"] < 3e-4 and 5.0 < m["max_u"] < 0.8 * design.plant.u_max, m
