@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ncskit.design import pendulum_design
+from ncskit.design.predictors import rollout_blocks
 from ncskit.simulation.networked import simulate
 
 
@@ -62,8 +63,8 @@ def numpy_loop(design, t_final: float):
     g_d = float(plant.g_d_function()(np.zeros(n)))  # constant for the pendulum
     pr = plant.params
     ga, mc, mp, l = pr["g_a"], pr["m_c"], pr["m"], pr["l"]
-    steps = design.predictor.blocks
-    r = 2 * m // steps
+    r = design.predictor.block
+    steps = 2 * m // r
 
     def phi(x):
         z = x - centers
@@ -298,7 +299,7 @@ def main(argv=None) -> int:
     design = pendulum_design()
     tf = args.t_final
     lines = [f"Machine:\n{_machine()}", f"Loop: pendulum benchmark, {tf:g} s, h = 1 ms ({int(tf / 1e-3)} samples), "
-             f"T = 50 ms, predictor {design.predictor.kind} ({design.predictor.blocks} rollout blocks)"]
+             f"T = 50 ms, predictor {design.predictor.kind} ({rollout_blocks(design)} rollout blocks)"]
 
     def say(msg):
         print(msg, flush=True)

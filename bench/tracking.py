@@ -13,7 +13,7 @@ random disturbances with |d| <= b_d). "Bounded" means every run stays finite and
 around the reference tube: for t >= t_mc / 2, ||x(t) - x_d(t - T)|| <= rho, where rho is the radius of the
 largest ball around every point of the reference tube that fits in Omega. The margin is found by doubling T
 from the design's delay until a failure and then bisecting on a grid of ``--resolution`` seconds (T = m h, the
-rollout keeps the design's block length 2m/blocks samples, so the grid step is adjusted until 2m is a
+rollout keeps the design's block length ``predictor.block`` samples, so the grid step is adjusted until 2m is a
 multiple of it). Bisection assumes boundedness is monotone in T; the log of every evaluated T is printed.
 
 Machine-readable lines::
@@ -59,9 +59,8 @@ def method_design(design, label: str):
 
 
 def substep_samples(design) -> int:
-    """Samples per rollout block, r = 2m / blocks (5 for the shipped designs)."""
-    m = design.timing.m
-    return max(1, (2 * m) // design.predictor.blocks) if m else 1
+    """Samples per rollout block, r = predictor.block."""
+    return design.predictor.block
 
 
 def at_delay(design, T: float):
@@ -73,7 +72,7 @@ def at_delay(design, T: float):
         return design.with_(timing={"T": 0.0})
     if (2 * m) % r:
         raise ValueError(f"T = {T!r}: 2T/h = {2 * m} is not a multiple of the block length {r}")
-    return design.with_(timing={"T": m * h}, predictor={"blocks": 2 * m // r})
+    return design.with_(timing={"T": m * h}, predictor={"block": r})
 
 
 def tube_room(design) -> float:

@@ -49,6 +49,7 @@ __all__ = [
     "predictor_kinds",
     "registered_predictors",
     "rollout",
+    "rollout_blocks",
 ]
 
 
@@ -207,6 +208,26 @@ class PredictorKind:
         NNModel or TrueModel
         """
         return TrueModel(design) if self.oracle else NNModel(design, W)
+
+
+def rollout_blocks(design) -> int:
+    """The number of rollout blocks over the horizon, M / ``predictor.block`` (0 without a horizon).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> rollout_blocks(pendulum_design())
+    5
+    """
+    return design.timing.M // design.predictor.block
 
 
 def rollout(design, model, z0, u_chrono, extra=None):

@@ -151,7 +151,7 @@ class ExportResult:
     --------
     >>> import tempfile
     >>> from ncskit.design import pendulum_design
-    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> result = export_c(design, tempfile.mkdtemp(), compute_certificate=False)
     >>> result.real, result.digest.present, sorted(result.files) == sorted(EXPORT_FILES)
     ('double', False, True)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ncskit.design.predictors import rollout_blocks
+
 from .c_syntax import c_array, c_define, c_identifier, c_number, c_string
 from .digest import CertificateDigest
 from .operations import operation_counts
@@ -78,7 +80,7 @@ def settings_defines(design) -> list[str]:
         c_define("NCS_T", c_number(design.timing.T), "one-way network delay [s]"),
         c_define("NCS_RK4_SUBSTEPS", design.timing.rk4_substeps),
         c_define("NCS_PREDICTOR", c_string(design.predictor.kind)),
-        c_define("NCS_PREDICTOR_BLOCKS", design.predictor.blocks),
+        c_define("NCS_PREDICTOR_BLOCKS", rollout_blocks(design)),
         c_define("NCS_U_MAX", c_number(design.plant_settings.u_max), "actuator saturation |u| <= u_max"),
         c_define("NCS_B_D", c_number(design.plant_settings.b_d), "disturbance bound"),
         c_define("NCS_OMEGA_LO_INIT", c_array(design.plant_settings.omega_lo), "region Omega"),

@@ -328,7 +328,7 @@ def loop_function(design, K: int = 1000, with_states: bool = False, directory: P
     Examples
     --------
     >>> from ncskit.design import initial_loop_state, pendulum_design
-    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> f = loop_function(design, K=10)
     >>> states, diags = f(initial_loop_state(design), np.zeros((3, 10)), np.zeros((1, 10)))
     >>> states.shape, diags.shape[1]
@@ -368,7 +368,7 @@ class CompiledLoop:
     Examples
     --------
     >>> from ncskit.design import initial_loop_state, pendulum_design
-    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> loop = CompiledLoop(design)
     >>> final, diags = loop.run(initial_loop_state(design), np.zeros((3, 5)), np.zeros(5))
     >>> final.shape, diags.shape[1]
@@ -421,7 +421,7 @@ class CompiledLoop:
         Examples
         --------
         >>> from ncskit.design import initial_loop_state, pendulum_design
-        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
         >>> states, _ = compiled_loop(design).run(initial_loop_state(design), np.zeros((3, 4)), np.zeros(4), True)
         >>> states.shape
         (152, 4)
@@ -461,7 +461,7 @@ def compiled_loop(design) -> CompiledLoop:
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> compiled_loop(design) is compiled_loop(design)
     True
     """
@@ -497,7 +497,7 @@ class CompiledRollout:
     Examples
     --------
     >>> from ncskit.design import initial_loop_state, pendulum_design
-    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> rollout = CompiledRollout(design, 3)
     >>> rollout(initial_loop_state(design), np.zeros((3, 3)), np.zeros((1, 3)))[0].shape
     (152, 3)
@@ -536,7 +536,7 @@ class CompiledRollout:
         Examples
         --------
         >>> from ncskit.design import initial_loop_state, pendulum_design
-        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4})
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
         >>> _, diags = compiled_rollout(design, 2)(initial_loop_state(design), np.zeros((3, 2)), np.zeros((1, 2)))
         >>> diags.shape[1]
         2
@@ -602,7 +602,7 @@ def compiled_rollout(design, steps: int, with_states: bool = True) -> CompiledRo
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> compiled_rollout(pendulum_design().with_(timing={"T": 0.002}, predictor={"substeps": 4}), 10).steps
+    >>> compiled_rollout(pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1}), 10).steps
     10
     """
     return CompiledRollout(design, steps, with_states)

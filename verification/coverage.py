@@ -20,12 +20,12 @@ is said by each kind's registry entry (``ncskit.design.predictors``)."""
 # is covered only while it keeps its default value, which by the rule for new settings keeps the analysed behaviour.
 KNOWN_FIELDS = {
     "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params"},
-    "timing": {"h", "T", "rk4_substeps"},
+    "timing": {"h", "T", "rk4_substeps", "startup"},
     "companion": {"poles"},
     "basis_settings": {"lo", "hi", "points", "widths"},
     "observer": {"filter_roots", "alpha0"},
     "adaptation": {"learn", "g_c", "gamma", "sigma", "projection", "rho", "prior"},
-    "predictor": {"kind", "blocks"},
+    "predictor": {"kind", "block"},
     "controller": {"lam", "k", "g_lo"},
     "reference": {"amplitude", "omega", "offset"},
     "scenario": {"t_final", "x0", "xhat0", "disturbance", "d_amplitude", "d_omega", "initial_radius", "seed"},

@@ -57,10 +57,10 @@ def certified_delay_margin(design, T_max: float | None = None, starts: int = 4) 
     m_hi = int(round((T_max if T_max is not None else 4 * max(design.timing.T, h)) / h))
 
     def ok(m: int) -> bool:
-        sub = design.predictor.blocks
-        if (2 * m) % sub:
-            sub = 2 * m
-        d = design.with_(timing={"T": m * h}, predictor={"blocks": sub})
+        block = design.predictor.block
+        if (2 * m) % block:
+            block = 1
+        d = design.with_(timing={"T": m * h}, predictor={"block": block})
         return certify(d, starts=starts).passed
 
     if not ok(1):

@@ -334,7 +334,7 @@ def test_other_designs_match_python(variant, tmp_path):
 @pytest.fixture(scope="module")
 def small_export(tmp_path_factory):
     """A cheap design (m = 2) for the build-system tests."""
-    d = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    d = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     out = tmp_path_factory.mktemp("export_small")
     export_c(d, out, compute_certificate=False)
     return out
@@ -452,7 +452,7 @@ def test_cli(tmp_path, design):
     from ncskit.cli import main
 
     toml = tmp_path / "d.toml"
-    toml.write_text(design.with_(timing={"T": 0.002}, predictor={"blocks": 4}).to_toml())
+    toml.write_text(design.with_(timing={"T": 0.002}, predictor={"block": 1}).to_toml())
     assert main(["export-c", str(toml), "--out", str(tmp_path / "o"), "--no-certify", "--float"]) == 0
     assert "typedef float ncs_real;" in (tmp_path / "o" / "ncs_controller.h").read_text()
     cert = tmp_path / "wrong.json"

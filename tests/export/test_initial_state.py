@@ -19,7 +19,7 @@ XHAT0 = (0.0123, -0.456)
 
 def _small(kind):
     """A cheap pendulum design (m = 2) with predictor ``kind``."""
-    return pendulum_design().with_(timing={"T": 0.002}, predictor={"kind": kind, "blocks": 4})
+    return pendulum_design().with_(timing={"T": 0.002}, predictor={"kind": kind, "block": 1})
 
 
 @pytest.mark.parametrize("kind", registered_predictors())

@@ -33,7 +33,7 @@ def test_every_template_is_used_by_the_host_export():
 
 
 def test_header_defines_every_layout_field(tmp_path):
-    d = pendulum_design().with_(timing={"T": 0.002}, predictor={"kind": "smith", "blocks": 4})
+    d = pendulum_design().with_(timing={"T": 0.002}, predictor={"kind": "smith", "block": 1})
     export_c(d, tmp_path, compute_certificate=False)
     header = (tmp_path / "ncs_controller.h").read_text()
     defines = dict(re.findall(r"^#define (NCS_(?:STATE|AUX)_\w+)\s+(\d+)", header, re.M))

@@ -24,7 +24,7 @@ EARLIER_PENDULUM = {
     "basis": {"lo": [-0.6, -1.5], "hi": [0.6, 1.5], "points": [5, 5], "widths": [0.3, 0.75]},
     "observer": {"filter_roots": [-20.0], "alpha0": 40.0},
     "adaptation": {"learn": "f_only", "g_c": 1.35, "gamma": 2e4, "sigma": 1e-4, "projection": "box", "rho": 50.0},
-    "predictor": {"kind": "rollout", "blocks": 20},
+    "predictor": {"kind": "rollout", "block": 5},
     "controller": {"lam": [10.0], "k": 10.0, "g_lo": 0.5},
     "reference": {"amplitude": math.pi / 30, "omega": 1.0},
     "scenario": {"t_final": 20.0, "x0": [0.05, 0.0], "xhat0": [0.0, 0.0], "disturbance": "sine",

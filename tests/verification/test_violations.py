@@ -32,7 +32,7 @@ CASES = [
     ("x0 near the edge", dict(scenario={"x0": [0.58, 0.0], "xhat0": [0.58, 0.0]}), "containment_initial", True),
     ("g0 above min g", dict(plant={"params": {"g_a": 9.8, "m_c": 1.0, "m": 0.1, "l": 0.5, "g_d": 2.0, "g0": 1.3}}),
      "assumption_g_bounds", True),
-    ("h = 12 ms", dict(timing={"h": 0.012, "T": 0.048}, predictor={"blocks": 8}, adaptation={"gamma": 100.0}),
+    ("h = 12 ms", dict(timing={"h": 0.012, "T": 0.048}, predictor={"block": 1}, adaptation={"gamma": 100.0}),
      "discrete_observer_stable", True),
 ]
 
@@ -148,8 +148,8 @@ def test_unknown_new_setting_is_not_covered(pendulum):
     class WithVariant(PredictorSettings):
         innovation_gain: float = 0.0
 
-    base = dataclasses.replace(pendulum, predictor=WithVariant(kind="rollout", blocks=20))
+    base = dataclasses.replace(pendulum, predictor=WithVariant(kind="rollout", block=20))
     assert covered_by_proof(base).passed
-    new = dataclasses.replace(pendulum, predictor=WithVariant(kind="rollout", blocks=20, innovation_gain=0.5))
+    new = dataclasses.replace(pendulum, predictor=WithVariant(kind="rollout", block=20, innovation_gain=0.5))
     c = covered_by_proof(new)
     assert not c.passed and "innovation_gain" in c.explanation
