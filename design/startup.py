@@ -74,6 +74,14 @@ def startup_flags(design, fields: dict, valid) -> StartupFlags:
     -------
     StartupFlags
         All None (and no fields) with ``startup = "fill"``.
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design().with_(timing={"startup": "hold"})
+    >>> flags = startup_flags(d, {"started": ca.SX(0)}, ca.SX(1))
+    >>> float(ca.evalf(flags.started)), sorted(flags.next_fields)
+    (1.0, ['started'])
     """
     if design.timing.startup != "hold":
         return StartupFlags(None, None, None, None, {})
