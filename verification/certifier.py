@@ -16,6 +16,7 @@ from .adaptive import AdaptiveBound, theorem1b_adaptive
 from .assumptions import Assumptions, assumption_checks, compute_assumptions
 from .bounded_real import ObserverBound, theorem1a_observer
 from .certificate import Certificate, jsonable_fields
+from .checks import Check
 from .containment import containment_checks, error_boxes
 from .counterexample import controller_counterexample, observer_counterexample
 from .proof_coverage import covered_by_proof
@@ -105,9 +106,13 @@ def certify(design, assumptions: Assumptions | None = None, starts: int = 10) ->
 
 def _certify(design, assumptions: Assumptions | None, starts: int) -> Certificate:
     t0 = time.perf_counter()
+    coverage = covered_by_proof(design)                                         # (T0)
+    if not design.observer.has_filter:
+        # no paper observer (the extended-state observer alone): the theorems' objects do not exist
+        return _uncovered_certificate(design, coverage, t0)
     asm = compute_assumptions(design) if assumptions is None else assumptions
     g = design.gains
-    checks = [covered_by_proof(design)]                                         # (T0)
+    checks = [coverage]
     checks += assumption_checks(design, asm)                                    # (T2b), (T3)
     checks.append(lyapunov_check(g.A_s)[0])                                     # (T1)
     checks.append(kyp_check(g.A_o, g.b0, g.c)[0])                               # (T5), Lemma 1
@@ -143,3 +148,13 @@ def _certify(design, assumptions: Assumptions | None, starts: int) -> Certificat
         alpha=observer.alpha if observer else 0.0, beta=observer.beta if observer else math.inf,
         P=observer.P if observer else np.full((design.n, design.n), np.nan), xi_hat_slice=(sl.start, sl.stop),
         constants=constants, wall_time=time.perf_counter() - t0)
+
+
+def _uncovered_certificate(design, coverage: Check, t0: float) -> Certificate:
+    """The certificate of a design the theorems cannot even be stated for: ``covered_by_proof`` only, failed, and
+    every radius infinite."""
+    sl = controller_layout(design).slice("xi_hat")
+    return Certificate(
+        design_hash=design.hash, passed=False, checks=[coverage], radii=certified_radii(None, None, None, AdaptiveBound(math.inf, math.inf, 0.0, math.inf)),
+        alpha=0.0, beta=math.inf, P=np.full((design.n, design.n), np.nan), xi_hat_slice=(sl.start, sl.stop),
+        constants={}, wall_time=time.perf_counter() - t0)

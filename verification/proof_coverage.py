@@ -1,13 +1,14 @@
 """Which design variants the theorems cover (T0): the ``covered_by_proof`` check."""
 from __future__ import annotations
 
+import math
 from dataclasses import MISSING, fields
 
 from ncskit.design.predictors import predictor_kind, predictor_kinds
 
 from .checks import Check
 
-__all__ = ["covered_by_proof", "COVERED", "KNOWN_FIELDS"]
+__all__ = ["covered_by_proof", "COVERED", "KNOWN_FIELDS", "UNANALYSED_SETTINGS"]
 
 COVERED = {
     "adaptation.learn": ("f_only", "f_and_g"),
@@ -18,7 +19,7 @@ is said by each kind's registry entry (``ncskit.design.predictors``)."""
 
 KNOWN_FIELDS = {
     "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params"},
-    "timing": {"h", "T", "rk4_substeps", "startup"},
+    "timing": {"h", "T", "rk4_substeps"},
     "companion": {"poles"},
     "basis_settings": {"lo", "hi", "points", "widths"},
     "observer": {"filter_roots", "alpha0"},
@@ -31,6 +32,30 @@ KNOWN_FIELDS = {
 """The settings fields whose meaning the proofs account for, by design attribute. A field added later (e.g. a new
 controller variant) is covered only while it keeps its default value: a new setting's default must keep the analysed
 behaviour (docs/design.md §7)."""
+
+
+UNANALYSED_SETTINGS = {
+    ("timing", "startup"): ("fill", "the start-up hold resets the estimate's first coordinate to the first "
+                                    "measurement, so the initial error is not the x0 - xhat0 of the initial-set "
+                                    "bound, and the controller is off before it"),
+    ("timing", "settle"): (0.0, "the settling interval (observer on, control off) is not analysed"),
+    ("controller", "shaping_poles"): ((), "the shaped reference x_d + o is not the reference of Theorem 2"),
+    ("observer", "disturbance"): ("none", "the extended-state observer (d_hat in the observer, the rollout and "
+                                          "the control law) is not the observer of Lemma 1 and Theorem 1"),
+    ("observer", "d_max"): (math.inf, "the clip of d_hat is part of the extended-state observer, not analysed"),
+    ("adaptation", "law"): ("observer_error", "the d-driven learning law is not the update law of Theorem 2"),
+    ("adaptation", "rate_limit"): (math.inf, "the rate limit of the learning step is not in Theorem 2"),
+    ("basis_settings", "normalized"): (False, "the normalized basis is not the Gaussian basis of the approximation "
+                                              "assumptions"),
+}
+"""(design attribute, field) -> (the only value the theorems cover, why another one is not). These controller
+features are implemented and tested (docs/theory.md, the controller of the code) but no theorem of the certificate
+covers them, so a design that uses any of them fails ``covered_by_proof`` naming it. Unequal delays (T_sc != T_ca)
+are the other such feature (the theorems take one delay T each way)."""
+
+
+_DELAYS = {("timing", "T_sc"), ("timing", "T_ca")}
+"""Fields judged together above (one spelling per design: set only when the delays differ)."""
 
 
 def covered_by_proof(design) -> Check:
@@ -63,10 +88,18 @@ def covered_by_proof(design) -> Check:
     for key, allowed in COVERED.items():
         if values[key] not in allowed:
             reasons.append(f"{key} = {values[key]!r}: not analysed")
+    for (attr, name), (covered, why) in UNANALYSED_SETTINGS.items():
+        part = getattr(design, attr)
+        if getattr(part, name) != covered:
+            reasons.append(f"{part.section}.{name} = {getattr(part, name)!r}: {why} (covered only at {covered!r})")
+    timing = design.timing
+    if timing.m_sc != timing.m_ca:
+        reasons.append(f"timing.T_sc = {timing.sensor_delay!r}, timing.T_ca = {timing.actuator_delay!r}: unequal "
+                       "delays; the theorems take one delay T each way")
     for attr, known in KNOWN_FIELDS.items():
         part = getattr(design, attr)
         for f in fields(part):
-            if f.name in known:
+            if f.name in known or (attr, f.name) in UNANALYSED_SETTINGS or (attr, f.name) in _DELAYS:
                 continue
             if f.default is not MISSING:
                 default = f.default

@@ -1,6 +1,7 @@
 """For every condition: a design (or, where no valid design can violate it, an input) that violates that
 condition is rejected, and the failure names it."""
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -153,3 +154,43 @@ def test_unknown_new_setting_is_not_covered(pendulum):
     new = dataclasses.replace(pendulum, predictor=WithVariant(kind="rollout", block=20, innovation_gain=0.5))
     c = covered_by_proof(new)
     assert not c.passed and "innovation_gain" in c.explanation
+
+
+ESO = {"disturbance": "estimate", "poles": [-140.0, -161.0, -182.0]}
+UNANALYSED = [
+    ("observer.disturbance", dict(observer=ESO)),
+    ("observer.d_max", dict(observer={**ESO, "d_max": 1.0})),
+    ("adaptation.law", dict(observer=ESO, adaptation={"law": "disturbance"})),
+    ("adaptation.rate_limit", dict(observer=ESO, adaptation={"law": "disturbance", "rate_limit": 5.0})),
+    ("basis.normalized", dict(basis={"normalized": True})),
+    ("timing.startup", dict(timing={"startup": "hold"})),
+    ("timing.settle", dict(timing={"startup": "hold", "settle": 0.05})),
+    ("controller.shaping_poles", dict(timing={"startup": "hold"}, controller={"shaping_poles": [-3.0, -3.5]})),
+    ("timing.T_sc", dict(timing={"T_sc": 0.04, "T_ca": 0.06})),
+]
+
+
+@pytest.mark.parametrize("setting,change", UNANALYSED, ids=[u[0] for u in UNANALYSED])
+def test_controller_v2_settings_are_not_covered(pendulum, setting, change):
+    """Each feature of the v2 controller fails covered_by_proof on its own, with a reason that names it."""
+    from ncskit.verification.proof_coverage import covered_by_proof
+
+    assert covered_by_proof(pendulum).passed
+    c = covered_by_proof(pendulum.with_(**change))
+    assert not c.passed
+    assert any(reason.startswith(setting + " = ") for reason in c.data["reasons"]), c.data["reasons"]
+
+
+def test_shipped_eso_example_is_not_covered():
+    from ncskit.design import load_design
+    from ncskit.verification.proof_coverage import covered_by_proof
+
+    design = load_design(Path(__file__).parents[2] / "examples" / "pendulum_eso.toml")
+    c = covered_by_proof(design)
+    named = {reason.split(" = ")[0] for reason in c.data["reasons"]}
+    assert not c.passed and {"observer.disturbance", "adaptation.law", "timing.startup", "timing.settle",
+                             "controller.shaping_poles"} <= named
+    # without the paper's observer the theorems cannot be stated: the certificate is that check alone, failed
+    cert = certify(design)
+    assert not cert.passed and [k.name for k in cert.checks] == ["covered_by_proof"]
+    assert all(r == float("inf") for r in cert.radii.values())
