@@ -65,7 +65,11 @@ def settings_defines(design) -> list[str]:
     ['NCS_N', '2']
     """
     n, m = design.n, design.timing.m
-    g = design.gains
+    if design.observer.estimates_disturbance:
+        observer_defines = [c_define("NCS_OBSERVER_L_D", c_number(design.eso.l_d),
+                                     "extended-state observer: d_hat <- d_hat + h l_d y~")]
+    else:
+        observer_defines = [c_define("NCS_OBSERVER_B0_INIT", c_array(design.gains.b0), "vector b0 (Lemma 1)")]
     ad = design.adaptation
     ctl = design.controller
     sc = design.scenario
@@ -76,6 +80,10 @@ def settings_defines(design) -> list[str]:
                                             design.plant_settings.name)),
         c_define("NCS_N", n, "plant order"),
         c_define("NCS_M", m, "one-way delay in samples, T = m h"),
+        c_define("NCS_M_SC", design.timing.m_sc, "sensor-to-controller delay in samples"),
+        c_define("NCS_M_CA", design.timing.m_ca, "controller-to-actuator delay in samples"),
+        c_define("NCS_STARTUP_HOLD", "1" if design.timing.startup == "hold" else "0",
+                 "the sensor line starts empty: no measurement before step NCS_M_SC"),
         c_define("NCS_H", c_number(design.timing.h), "sampling period [s]"),
         c_define("NCS_T", c_number(design.timing.T), "one-way network delay [s]"),
         c_define("NCS_RK4_SUBSTEPS", design.timing.rk4_substeps),
@@ -86,8 +94,8 @@ def settings_defines(design) -> list[str]:
         c_define("NCS_OMEGA_LO_INIT", c_array(design.plant_settings.omega_lo), "region Omega"),
         c_define("NCS_OMEGA_HI_INIT", c_array(design.plant_settings.omega_hi)),
         c_define("NCS_COMPANION_POLY_INIT", c_array(design.companion.poly), "s^n + a1 s^(n-1) + ... + an"),
-        c_define("NCS_OBSERVER_L_INIT", c_array(g.L), "observer gain L"),
-        c_define("NCS_OBSERVER_B0_INIT", c_array(g.b0), "vector b0 (Lemma 1)"),
+        c_define("NCS_OBSERVER_L_INIT", c_array(design.output_injection), "observer gain L"),
+        *observer_defines,
         c_define("NCS_CONTROLLER_LAMBDA_INIT", c_array(ctl.Lambda), "s = Lambda^T e_c"),
         c_define("NCS_CONTROLLER_K", c_number(ctl.k)),
         c_define("NCS_CONTROLLER_G_LO", c_number(ctl.g_lo), "g_hat clipped to [g_lo, g_d]"),

@@ -323,6 +323,31 @@ def test_other_designs_match_python(variant, tmp_path, loop_inputs):
     assert np.all(c["status"][outside] == -6)  # NCS_ERR_RANGE
 
 
+def test_eso_example_matches_python(tmp_path, loop_inputs):
+    """examples/pendulum_eso.toml (extended-state observer, d-driven learning, start-up hold with settling and
+    shaping): the C loop's 20 s equal the Python loop's bit for bit; the first m_sc steps are "dropped" (no
+    measurement yet), the controller sends 0 until the settling time is over."""
+    from ncskit.design import load_design
+
+    d = load_design(Path(__file__).parents[2] / "examples" / "pendulum_eso.toml")
+    steps = int(round(d.scenario.t_final / d.timing.h))
+    export_c(d, tmp_path, compute_certificate=False)
+    exe = _build(GCC, ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"], tmp_path, "o2")["exe"]
+    c = _csv(_run([str(exe), str(steps)]).stdout)
+    R, D = loop_inputs(d, steps)
+    _, G = loop_rollout(d, steps)(initial_loop_state(d), R, D)
+    lay = diag_layout(d.n)
+    G = np.asarray(G).T
+    u_py = lay.get(G, "u")[:, 0]
+    np.testing.assert_array_equal(c["u"], u_py)
+    for name in ("x", "x_p", "xi_hat"):
+        for i in range(d.n):
+            np.testing.assert_array_equal(c[f"{name}{i + 1}"], lay.get(G, name)[:, i])
+    m_sc, on = d.timing.m_sc, d.timing.m_sc + d.timing.settle_steps
+    assert np.all(c["status"][:m_sc] == 1) and np.all(c["status"][m_sc:] == 0)
+    assert np.all(c["u"][:on] == 0.0) and np.max(np.abs(c["u"][on:])) > 0.1
+
+
 @pytest.fixture(scope="module")
 def small_export(tmp_path_factory):
     """A cheap design (m = 2) for the build-system tests."""
