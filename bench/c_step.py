@@ -2,7 +2,8 @@
 
     .venv/bin/python bench/c_step.py [--calls 100000] [--repeats 3] [--cflags "-O2"] [--out bench/c_step.json]
 
-For the pendulum design with the classic Smith predictor and with the rollout (m = 50):
+For the pendulum design with the classic Smith predictor and with the rollout (m = 50), and for the v2 controller of
+examples/pendulum_eso.toml (extended-state observer, rollout, m = 50; timed on its own closed loop):
 
 1. export the controller (double) with ``ncskit.export.export_c``;
 2. build a driver. For the rollout (the shipped design) it first runs the closed loop (controller, both delay
@@ -244,12 +245,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     cflags = args.cflags.split()
 
-    from ncskit.design import pendulum_design
+    from ncskit.design import load_design, pendulum_design
 
     base = pendulum_design()
     # The rollout (the shipped design) runs its closed loop and records the controller inputs; classic Smith is
     # timed on the same inputs (in its own loop it may leave Omega, where exp underflows into slow subnormals).
-    cases = [("rollout", base, True), ("classic Smith", base.with_(predictor={"kind": "smith"}), False)]
+    # The v2 controller of examples/pendulum_eso.toml records its own loop (the driver's loop sends every
+    # measurement from the first step, so its start-up hold ends at step 0).
+    eso = load_design(Path(__file__).resolve().parents[1] / "examples" / "pendulum_eso.toml")
+    cases = [("rollout", base, True, "inputs.bin"),
+             ("classic Smith", base.with_(predictor={"kind": "smith"}), False, "inputs.bin"),
+             ("ESO (v2)", eso, True, "inputs_eso.bin")]
     info = machine()
     with tempfile.TemporaryDirectory(prefix="ncskit-cstep-") as tmp:
         work = Path(tmp)
@@ -259,7 +265,7 @@ def main(argv=None) -> int:
               "-lm"])
         peak_flops, add_rate, mul_rate, mix_rate, t_exp = map(float, _run([str(work / "peak"), "10000000"]).split()[:5])
         rows = [bench_case(label, d, args.calls, args.repeats, cflags, args.controller_cflags.split(), work,
-                           work / "inputs.bin", record) for label, d, record in cases]
+                           work / inputs, record) for label, d, record, inputs in cases]
     print(f"machine: {info.get('Model name', '?')}, {info.get('CPU(s)', '?')} CPUs, {info.get('simd', '')}; "
           f"{info['gcc']}; CasADi {info['casadi']}; CFLAGS -std=c99 {args.cflags} "
           f"(controller.c also {args.controller_cflags or 'nothing'})")

@@ -23,6 +23,10 @@ Machine-readable lines::
     DELAY_MARGIN <plant> <method> <T>            every method's margin (">=" prefix: not found below --t-max)
 
 Usage: ``.venv/bin/python bench/tracking.py [--quick] [--plants pendulum,...] [--json FILE]``.
+
+``--robustness FILE`` instead runs one design file against other pendulum plants and delays (``ROBUSTNESS_CASES``):
+the controller is unchanged, only the simulated plant's (m, l) or the delay T each way differ; one line per case,
+``ROBUSTNESS <case> <max|y - y_d(t - T)| for t >= 10 s>`` on the design's own scenario.
 ``--quick`` is the pendulum at T = 50 ms (all methods) with the margins of the NN and the true model only, and
 10 s Monte Carlo runs (4 per delay); the full run uses 20 s runs and every method's margin.
 """
@@ -47,6 +51,58 @@ TRUE = predictor_kind("true_model").label
 
 DELAYS = {"pendulum": (0.02, 0.05, 0.1, 0.2), "van_der_pol": (0.02, 0.05, 0.1), "third_order": (0.02, 0.05, 0.1)}
 QUICK_DELAYS = {"pendulum": (0.05,)}
+
+
+ROBUSTNESS_CASES = (
+    ("nominal", None, None), ("m0.08_l0.4", (0.08, 0.4), None), ("m0.08_l0.6", (0.08, 0.6), None),
+    ("m0.15_l0.4", (0.15, 0.4), None), ("m0.15_l0.6", (0.15, 0.6), None), ("wide_m0.05_l0.8", (0.05, 0.8), None),
+    ("wide_m0.25_l0.3", (0.25, 0.3), None), ("T=0.1", None, 0.1), ("T=0.2", None, 0.2),
+)
+"""(label, plant (m, l) or None for the design's, one-way delay T or None for the design's)."""
+
+
+def robustness_case(design, plant_ml, T):
+    """``design`` run on the pendulum with mass and length ``plant_ml`` and/or at delay ``T``.
+
+    The pendulum's m and l enter only its dynamics (the controller uses the prior model, g_d, u_max and the
+    region), so the controller step is the design's own; ``main`` checks that on a random input.
+    """
+    d = design if T is None else at_delay(design, T)
+    if plant_ml is not None:
+        m, l = plant_ml
+        d = d.with_(plant={"params": {**d.plant_settings.params, "m": m, "l": l}})
+    return d
+
+
+def _same_controller(a, b) -> bool:
+    from ncskit.design import controller_layout, controller_step, initial_controller_state
+
+    rng = np.random.default_rng(0)
+    state = initial_controller_state(a) + 0.01 * rng.standard_normal(controller_layout(a).size)
+    args = (0.03, a.reference.vector(0.3, a.n), 1.0, state)
+    return all(np.array_equal(np.asarray(x), np.asarray(y))
+               for x, y in zip(controller_step(a)(*args), controller_step(b)(*args)))
+
+
+def robustness(path: str) -> dict:
+    """Print and return ``ROBUSTNESS`` lines of the design file ``path`` (``ROBUSTNESS_CASES``)."""
+    from ncskit.design import load_design
+
+    design = load_design(path)
+    print(f"design {path} ({design.hash[:12]}), scenario {design.scenario.t_final:g} s, d = "
+          f"{design.scenario.d_amplitude:g} sin({design.scenario.d_omega:g} t), figure max|y - y_d(t - T)|, t >= 10 s",
+          flush=True)
+    out = {}
+    for label, plant_ml, T in ROBUSTNESS_CASES:
+        d = robustness_case(design, plant_ml, T)
+        if plant_ml is not None and not _same_controller(robustness_case(design, None, T), d):
+            raise SystemExit(f"{label}: the plant's m, l changed the controller step")
+        start = time.perf_counter()
+        m = tracking_metrics(simulate(d), after=10.0)
+        out[label] = m["max_tracking"]
+        print(f"ROBUSTNESS {label} {m['max_tracking']:.3g}  (max|u| {m['max_u']:.3g}, "
+              f"{time.perf_counter() - start:.0f} s)", flush=True)
+    return out
 
 
 def method_labels() -> list[str]:
@@ -157,7 +213,11 @@ def run(argv=None) -> dict:
     p.add_argument("--margin-methods", default=None,
                    help="comma-separated method labels whose margin is searched (default: all; quick: NN and true model)")
     p.add_argument("--json", default=None, help="also write the numbers to this JSON file")
+    p.add_argument("--robustness", default=None, metavar="FILE",
+                   help="only run the design file FILE on other plants and delays (ROBUSTNESS_CASES)")
     args = p.parse_args(argv)
+    if args.robustness:
+        return robustness(args.robustness)
     quick = args.quick
     plants = args.plants.split(",") if args.plants else (["pendulum"] if quick else list(BENCHMARK_DESIGNS))
     runs = args.runs or 4
