@@ -1,4 +1,6 @@
 """RBF basis: symbolic equals numeric, and the Lipschitz bound holds without being loose."""
+import math
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -218,3 +220,29 @@ def test_normalized_jacobian_and_its_lipschitz_bound(points, widths, lo, hi):
     assert basis.lipschitz >= worst
     assert basis.lipschitz_per_node >= max(np.max(np.linalg.norm(basis.jacobian_numpy(p), axis=1))
                                            for p in rng.uniform(wide_lo, wide_hi, size=(500, basis.dim)))
+
+
+@pytest.mark.parametrize("points,widths", [([7, 5], [0.5, 1.5]), ([3, 3, 3], [0.7, 0.7, 1.0]), ([9, 9], [0.3, 0.3]),
+                                           ([3], [1.0]), ([3], [0.8])])
+def test_normalized_basis_in_float_precision(points, widths):
+    """For float code (``working_precision("float")``) the normalized ratio form clamps so that no product of
+    powers over the axes exceeds e^80 (float overflows past e^88.7), and the values still equal the definition to
+    float accuracy, far outside the grid too; otherwise the basis falls back to per-axis shifted exponentials."""
+    from ncskit.design.basis import EXP_RANGES, working_precision
+
+    q = len(points)
+    basis = RBFBasis.grid([-1.0] * q, [1.0] * q, points, widths, normalized=True)
+    x = ca.SX.sym("x", q)
+    with working_precision("float"):
+        axes = basis._ratio_axes
+        F = ca.Function("phi", [x], [basis.phi(x)])
+    assert (axes is not None) == (len(points) == 1)  # float's range leaves the ratio form to small grids
+    if axes is not None:
+        limit = EXP_RANGES["float"][1]
+        top = sum(math.log(p) + (p - 1) * (delta * z_clamp - 0.5 * delta * delta)
+                  for (_, _, delta, _, z_clamp), p in zip(axes, points))
+        assert top <= limit + 1e-9
+    rng = np.random.default_rng(7)
+    for scale in (0.5, 2.0, 10.0, 100.0):
+        for p in rng.uniform(-scale, scale, size=(40, q)):
+            np.testing.assert_allclose(np.array(F(p)).ravel(), _direct_normalized(basis, p), rtol=1e-7, atol=1e-9)
