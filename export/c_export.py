@@ -214,7 +214,7 @@ class ExportResult:
     --------
     >>> import tempfile
     >>> from ncskit.design import pendulum_design
-    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> result = export_c(design, tempfile.mkdtemp(), compute_certificate=False)
     >>> result.real, result.digest.present, sorted(result.files) == sorted(EXPORT_FILES)
     ('double', False, True)
@@ -246,7 +246,7 @@ class ExportResult:
         --------
         >>> import tempfile
         >>> from ncskit.design import pendulum_design
-        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
         >>> export_c(design, tempfile.mkdtemp(), compute_certificate=False, prefix="p").file("ncs_controller.h").name
         'p_controller.h'
         """
@@ -368,7 +368,7 @@ def render_bundle(design, fun: ca.Function, real: str, digest: CertificateDigest
     Examples
     --------
     >>> from ncskit.design import pendulum_design
-    >>> d = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    >>> d = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> texts = render_bundle(d, generated_controller_function(d), "double", CertificateDigest(False))
     >>> "int ncs_init(ncs_state *state);" in texts["ncs_controller.h"]
     True

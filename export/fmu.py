@@ -31,6 +31,8 @@ from xml.sax.saxutils import escape, quoteattr
 
 import casadi as ca
 
+from ncskit.design.predictors import rollout_blocks
+
 from .c_export import export_c, measurement_range
 from .c_syntax import c_string
 from .digest import CertificateDigest, certificate_digest
@@ -186,7 +188,7 @@ def fmu_variables(design, digest: CertificateDigest) -> list[FmuVariable]:
              ("rho", ad.rho, "projection radius"), ("g_c", ad.g_c, "g_hat = g_c + W_g^T Phi"),
              ("ref_amplitude", ref.amplitude, "y_d = offset + A sin(omega t)"),
              ("ref_omega", ref.omega, "reference frequency [rad/s]"), ("ref_offset", ref.offset, "reference offset")]
-    reals += [(f"L{i + 1}", v, "observer gain") for i, v in enumerate(design.gains.L)]
+    reals += [(f"L{i + 1}", v, "observer gain") for i, v in enumerate(design.output_injection)]
     reals += [(f"Lambda{i + 1}", v, "s = Lambda^T e_c") for i, v in enumerate(ctl.Lambda)]
     reals += [(f"omega_lo{i + 1}", v, "region Omega: lower corner") for i, v in enumerate(ps.omega_lo)]
     reals += [(f"omega_hi{i + 1}", v, "region Omega: upper corner") for i, v in enumerate(ps.omega_hi)]
@@ -197,7 +199,7 @@ def fmu_variables(design, digest: CertificateDigest) -> list[FmuVariable]:
     for name, value, description in (("n", n, "plant order"), ("m", timing.m, "delay in samples, T = m h"),
                                      ("rk4_substeps", timing.rk4_substeps, "RK4 steps per sample"),
                                      ("basis_size", design.basis.size, "RBF centres"),
-                                     ("predictor_blocks", design.predictor.blocks, "rollout blocks")):
+                                     ("predictor_blocks", rollout_blocks(design), "rollout blocks")):
         add(name, "Integer", "parameter", int(value), description)
     add("cert_present", "Boolean", "parameter", digest.present, "a certificate was available at export")
     add("cert_passed", "Boolean", "parameter", digest.present and digest.passed, "every check passed")
@@ -345,7 +347,7 @@ def export_fmu(design, out, *, certificate=None, compute_certificate: bool = Tru
     --------
     >>> import tempfile, zipfile
     >>> from ncskit.design import pendulum_design
-    >>> d = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    >>> d = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> res = export_fmu(d, tempfile.mkdtemp() + "/c.fmu", compute_certificate=False)
     >>> sorted(zipfile.ZipFile(res.path).namelist())[:2]
     ['binaries/linux64/ncs_controller.so', 'modelDescription.xml']

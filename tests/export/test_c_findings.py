@@ -54,7 +54,7 @@ def _program(directory: Path, source: str, name: str, objects=(), flags=STRICT) 
 
 @pytest.fixture(scope="module")
 def small(pendulum):
-    return pendulum.with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    return pendulum.with_(timing={"T": 0.002}, predictor={"block": 1})
 
 
 @pytest.fixture(scope="module", params=["double", "float"])
@@ -221,7 +221,7 @@ int main(void)
 
 def test_two_prefixed_exports_link_into_one_program(tmp_path, small):
     """--prefix: every external symbol, type and macro differs, so both libraries link; each computes its step."""
-    other = BENCHMARK_DESIGNS["van_der_pol"]().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    other = BENCHMARK_DESIGNS["van_der_pol"]().with_(timing={"T": 0.002}, predictor={"block": 1})
     a = export_c(small, tmp_path / "a", prefix="pa", compute_certificate=False)
     b = export_c(other, tmp_path / "b", prefix="pb", compute_certificate=False)
     assert a.file("ncs_controller.h").name == "pa_controller.h" and "ncs_" not in a.file("ncs_controller.h").read_text()

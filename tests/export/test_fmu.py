@@ -145,7 +145,7 @@ def test_fmu_keeps_its_constants_and_rejects_what_the_c_rejects(slave, pendulum)
 
 
 def test_export_fmu_refuses_other_files_and_bad_arguments(tmp_path, pendulum):
-    small = pendulum.with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    small = pendulum.with_(timing={"T": 0.002}, predictor={"block": 1})
     mine = tmp_path / "mine.fmu"
     mine.write_text("not an FMU")
     with pytest.raises(FileExistsError, match="--force"):
@@ -162,7 +162,7 @@ def test_cli_export_fmu(tmp_path, pendulum):
     from ncskit.cli import main
 
     toml = tmp_path / "d.toml"
-    toml.write_text(pendulum.with_(timing={"T": 0.002}, predictor={"blocks": 4}).to_toml())
+    toml.write_text(pendulum.with_(timing={"T": 0.002}, predictor={"block": 1}).to_toml())
     out = tmp_path / "c.fmu"
     assert main(["export-fmu", str(toml), "--out", str(out), "--no-certify", "--prefix", "pend"]) == 0
     assert validate_fmu(str(out)) == [] and "binaries/linux64/pend_controller.so" in zipfile.ZipFile(out).namelist()
