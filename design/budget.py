@@ -21,6 +21,8 @@ import math
 import re
 from dataclasses import dataclass
 
+from .predictors import rollout_blocks
+
 __all__ = ["Budget", "SizeEstimate", "DEFAULT_MAX_MEMORY", "DEFAULT_MAX_SECONDS", "DEFAULT_MAX_MEMORY_TEXT",
            "current_budget", "memory_budget", "parse_size", "design_size", "code_estimate",
            "simulation_estimate", "monte_carlo_estimate", "check_estimate", "check_code", "check_simulation",
@@ -205,7 +207,7 @@ class DesignSize:
     weights : int
         Regressor size p.
     state : int
-        Loop-state entries (plant, controller, both delay lines), about 2n + n p + 4m.
+        Loop-state entries (plant, controller, both delay lines), about 2n + n p + 2M.
     nodes : float
         Estimated expression nodes of the loop step.
 
@@ -216,7 +218,7 @@ class DesignSize:
     """
 
     n: int
-    m: int
+    M: int
     basis: int
     weights: int
     state: int
@@ -238,25 +240,25 @@ def design_size(design) -> DesignSize:
     --------
     >>> from ncskit.design import pendulum_design
     >>> s = design_size(pendulum_design())
-    >>> s.m, s.basis, s.weights
-    (50, 35, 70)
+    >>> s.M, s.basis, s.weights
+    (100, 35, 70)
     """
     n = design.n
-    m = design.timing.m
+    M = design.timing.M  # the prediction horizon T_sc/h + T_ca/h (2m for equal delays)
     basis = math.prod(int(p) for p in design.basis_settings.points)
     weights = basis if design.adaptation.learn == "f_only" else 2 * basis
-    state = 2 * n + n * weights + 4 * m
+    state = 2 * n + n * weights + 2 * M
     substeps = design.timing.rk4_substeps
-    blocks = design.predictor.blocks
+    blocks = rollout_blocks(design)
     # each RK4 stage of the observer and of every rollout block evaluates the basis (about 12 nodes
     # per function and coordinate); the delay lines add a few nodes per sample; the observer n p
-    nodes = 2000.0 + 12.0 * substeps * (blocks + 1) * basis * n + 8.0 * m + 4.0 * n * weights
-    return DesignSize(n, m, basis, weights, state, nodes)
+    nodes = 2000.0 + 12.0 * substeps * (blocks + 1) * basis * n + 4.0 * M + 4.0 * n * weights
+    return DesignSize(n, M, basis, weights, state, nodes)
 
 
 def _cause(design) -> str:
-    return (f"timing.rk4_substeps = {design.timing.rk4_substeps}, T/h = {design.timing.m} samples, "
-            f"basis.points = {list(design.basis_settings.points)}, predictor.blocks = {design.predictor.blocks}")
+    return (f"timing.rk4_substeps = {design.timing.rk4_substeps}, (T_sc + T_ca)/h = {design.timing.M} samples, "
+            f"basis.points = {list(design.basis_settings.points)}, predictor.block = {design.predictor.block}")
 
 
 def code_estimate(design) -> SizeEstimate:

@@ -349,7 +349,8 @@ class TimingSettings(_Settings):
             return None
         v = _scalar(f"timing.{name}", value, nonneg=True)
         ratio = v / self.h
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+        # a positive time shorter than half a period (T = 0.05 with h = 1e308) is no multiple of h either
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or (v > 0 and round(ratio) < 1):
             raise ValueError(f"timing.{name} = {v!r}: not an integer multiple of h = {self.h!r} "
                              f"({name}/h = {ratio:.12g})")
         return v, int(round(ratio))
@@ -378,6 +379,28 @@ class TimingSettings(_Settings):
     def M(self) -> int:
         """The prediction horizon in samples, M = m_sc + m_ca (2m for equal delays)."""
         return self.m_sc + self.m_ca
+
+    @property
+    def horizon(self) -> float:
+        """The prediction horizon in seconds, M h = T_sc + T_ca (2T for equal delays)."""
+        return self.M * self.h
+
+    @property
+    def delays_text(self) -> str:
+        """The delays as the command line prints them.
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> TimingSettings(h=0.001, T=0.05).delays_text, TimingSettings(h=0.001, T_sc=0.02, T_ca=0.06).delays_text
+        ('T = 50 ms each way', 'T_sc = 20 ms, T_ca = 60 ms')
+        """
+        if self.m_sc == self.m_ca:
+            return f"T = {self.sensor_delay * 1e3:g} ms each way"
+        return f"T_sc = {self.sensor_delay * 1e3:g} ms, T_ca = {self.actuator_delay * 1e3:g} ms"
 
     @property
     def m(self) -> int:

@@ -168,7 +168,7 @@ def simulation_heading(design, scenario: Scenario) -> str:
     """
     return (f"ncskit simulate: design {design.hash[:12]} ({design.plant.name}, predictor {design.predictor.kind}), "
             f"scenario {scenario.name!r} ({scenario.disturbance.kind} disturbance, seed {scenario.seed}), "
-            f"{scenario.t_final:g} s, T = {design.timing.T * 1e3:g} ms, h = {design.timing.h * 1e3:g} ms")
+            f"{scenario.t_final:g} s, {design.timing.delays_text}, h = {design.timing.h * 1e3:g} ms")
 
 
 @dataclass(frozen=True)

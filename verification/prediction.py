@@ -19,7 +19,7 @@ __all__ = ["PredictionBound", "lemma2_prediction", "box_vertices", "lognorm_lmi"
 
 @dataclass(frozen=True)
 class PredictionBound:
-    """Lemma 2 (ii): the bound of e_p(t) = x(t+T) - x_p(t) over the rollout horizon 2T (T13, T14).
+    """Lemma 2 (ii): the bound of e_p(t) = x(t+T_ca) - x_p(t) over the rollout horizon M h = T_sc + T_ca (T13, T14).
 
     Parameters
     ----------
@@ -211,7 +211,7 @@ def prediction_bound(A_s, b, J_lo, J_hi, horizon, delta_bar, P_e, level) -> Pred
     J_lo, J_hi : (n,) ndarray
         The Jacobian box of h (T6).
     horizon : float
-        The rollout horizon H = 2T.
+        The rollout horizon H = M h (2T for equal delays).
     delta_bar : float
         Total model-error bound (T4).
     P_e : (n, n) ndarray
@@ -262,7 +262,8 @@ def prediction_bound(A_s, b, J_lo, J_hi, horizon, delta_bar, P_e, level) -> Pred
 
 
 def lemma2_prediction(design, asm, observer) -> tuple:
-    """Lemma 2 (ii): the prediction bound over 2T from the observer's ultimate ellipsoid (T13, T14).
+    """Lemma 2 (ii): the prediction bound over M h = T_sc + T_ca (2T for equal delays) from the observer's ultimate
+    ellipsoid (T13, T14).
 
     Parameters
     ----------
@@ -288,12 +289,12 @@ def lemma2_prediction(design, asm, observer) -> tuple:
     ('prediction_lognorm', True, True)
     """
     g = design.gains
-    horizon = 2 * design.timing.T
+    horizon = design.timing.horizon  # M h = T_sc + T_ca: from xi(t) = x(t - T_sc) to x(t + T_ca)
     bound = None
     if observer is not None:
         bound = prediction_bound(g.A_s, g.b, asm.J_lo, asm.J_hi, horizon, asm.delta_bar, observer.P, observer.level)
     return make_check(
         "prediction_lognorm", bound.nu if bound else math.inf, math.inf, "<",
         (f"(T13) weighted log norm nu = {bound.nu:.4g} over the Jacobian box, r_p = {bound.r_p:.4g} over "
-         f"2T = {horizon:g} s") if bound else "(T13) not available (observer bound missing) or infeasible",
+         f"M h = {horizon:g} s") if bound else "(T13) not available (observer bound missing) or infeasible",
         "(T13)", extra_ok=bound is not None), bound

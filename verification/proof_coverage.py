@@ -50,12 +50,12 @@ UNANALYSED_SETTINGS = {
 }
 """(design attribute, field) -> (the only value the theorems cover, why another one is not). These controller
 features are implemented and tested (docs/theory.md, the controller of the code) but no theorem of the certificate
-covers them, so a design that uses any of them fails ``covered_by_proof`` naming it. Unequal delays (T_sc != T_ca)
-are the other such feature (the theorems take one delay T each way)."""
+covers them, so a design that uses any of them fails ``covered_by_proof`` naming it. Unequal constant delays
+(T_sc != T_ca) are covered: the theorems hold with the prediction horizon M h = T_sc + T_ca."""
 
 
 _DELAYS = {("timing", "T_sc"), ("timing", "T_ca")}
-"""Fields judged together above (one spelling per design: set only when the delays differ)."""
+"""The two delay fields (one spelling per design: set only when the delays differ); both are covered."""
 
 
 def covered_by_proof(design) -> Check:
@@ -92,10 +92,7 @@ def covered_by_proof(design) -> Check:
         part = getattr(design, attr)
         if getattr(part, name) != covered:
             reasons.append(f"{part.section}.{name} = {getattr(part, name)!r}: {why} (covered only at {covered!r})")
-    timing = design.timing
-    if timing.m_sc != timing.m_ca:
-        reasons.append(f"timing.T_sc = {timing.sensor_delay!r}, timing.T_ca = {timing.actuator_delay!r}: unequal "
-                       "delays; the theorems take one delay T each way")
+    # unequal constant delays are covered: the theorems hold with the horizon M h = T_sc + T_ca (docs/theory.md §4)
     for attr, known in KNOWN_FIELDS.items():
         part = getattr(design, attr)
         for f in fields(part):

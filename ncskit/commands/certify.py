@@ -60,7 +60,7 @@ def run(args) -> int:
     check_code(design)
     cert = certify(design, starts=args.starts)
     print(f"ncskit certify: {args.design} (design {design.hash[:12]}, plant {design.plant.name}, "
-          f"T = {design.timing.T * 1e3:g} ms, h = {design.timing.h * 1e3:g} ms)")
+          f"{design.timing.delays_text}, h = {design.timing.h * 1e3:g} ms)")
     print(cert.table())
     print("\n" + cert.summary())
     if out is not None:

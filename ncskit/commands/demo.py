@@ -30,7 +30,7 @@ def run(args) -> int:
 
     design = load_design(args.design) if args.design else pendulum_design()
     out = OutputDir(args.out, overwrite=args.force)
-    print(f"ncskit demo: plant {design.plant.name}, T = {design.timing.T * 1e3:g} ms each way, "
+    print(f"ncskit demo: plant {design.plant.name}, {design.timing.delays_text}, "
           f"h = {design.timing.h * 1e3:g} ms, {design.scenario.t_final:g} s, design {design.hash[:12]}")
     comparison = method_comparison(design, progress=True)
     print("\n" + comparison.table())
