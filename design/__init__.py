@@ -4,7 +4,8 @@ The public API, by concept:
 
 - the design: ``Design``, ``load_design``, ``save_design``, the settings of each section, the file
   format (``DESIGN_FORMAT``, ``DesignFormatWarning``) and the shipped ``*_design()`` benchmarks;
-- plants: ``Plant``, ``Box``, ``register_plant``, ``build_plant``, ``registered_plants``;
+- plants: ``Plant``, ``Box``, ``register_plant``, ``build_plant``, ``registered_plants``; a user's plant from a
+  design file: ``plant_from_settings``, ``load_builder``, ``parse_expression`` (``Expression``);
 - the parts derived from a design: ``RBFBasis``, ``ObserverGains``, ``design_observer``, the models
   ``NNModel``, ``TrueModel``, ``regressor`` and the integrator ``rk4``;
 - predictors: ``PredictorKind``, ``PredictorStep`` and the registry functions;
@@ -39,8 +40,10 @@ from .file_format import DESIGN_FORMAT, DesignFormatWarning
 from .layout import Layout, aux_layout, diag_layout, weight_layout
 from .model import NNModel, TrueModel, regressor, rk4
 from .observer import ObserverGains, design_observer
+from .expression import Expression, parse_expression
 from .plant import Box, Plant
 from .plant_registry import build_plant, register_plant, registered_plants
+from .plant_source import load_builder, plant_from_settings
 from .predictors import (
     PredictorKind,
     PredictorStep,
@@ -92,6 +95,10 @@ __all__ = [
     "register_plant",
     "build_plant",
     "registered_plants",
+    "plant_from_settings",
+    "load_builder",
+    "parse_expression",
+    "Expression",
     # derived parts and models
     "RBFBasis",
     "ObserverGains",

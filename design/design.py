@@ -16,7 +16,7 @@ from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
 from .plant import Plant
-from .plant_registry import build_plant
+from .plant_source import is_file_source, plant_from_settings, relative_source, resolve_source
 from .settings import (
     AdaptationSettings,
     BasisSettings,
@@ -133,7 +133,7 @@ class Design:
 
     # construction ----------------------------------------------------------------------------------
     @classmethod
-    def from_dict(cls, data: dict, source: str = "design") -> "Design":
+    def from_dict(cls, data: dict, source: str = "design", base_dir=None) -> "Design":
         """Build from the TOML-shaped dict ``{"plant": {...}, "timing": {...}, ...}``.
 
         Parameters
@@ -142,6 +142,8 @@ class Design:
             One table per section; ``format`` optional (``file_format.upgrade_design_dict``).
         source : str
             What to call the design in messages.
+        base_dir : str or Path, optional
+            The directory a relative ``plant.source`` file is in (default: the current directory).
 
         Returns
         -------
@@ -160,6 +162,8 @@ class Design:
             value = data.get(section, {})
             if not isinstance(value, dict):
                 raise ValueError(f"{source}: section [{section}] must be a table, got {value!r}")
+            if section == "plant" and isinstance(value.get("source"), str) and value["source"]:
+                value = {**value, "source": resolve_source(value["source"], base_dir or ".")}
             parts[section] = klass.from_dict(value)
         return cls(
             plant_settings=parts["plant"],
@@ -220,8 +224,7 @@ class Design:
     @cached_property
     def plant(self) -> Plant:
         """The plant built from ``[plant]`` (registry name, parameters, bounds)."""
-        ps = self.plant_settings
-        return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi)
+        return plant_from_settings(self.plant_settings)
 
     @cached_property
     def basis(self) -> RBFBasis:
@@ -258,7 +261,8 @@ class Design:
 
     @cached_property
     def hash(self) -> str:
-        """SHA-256 of the canonical settings and of the plant's symbolic f, g, g_d."""
+        """SHA-256 of the canonical settings and of the plant's symbolic f, g, g_d (and, for a builder, g_sign
+        and g0; the builder's file enters by its name only, so a moved design keeps its hash)."""
         x = self.plant.symbols()
         payload = {
             "settings": self.to_dict(),
@@ -266,20 +270,34 @@ class Design:
             "g": str(self.plant.g(x)),
             "g_d": str(self.plant.g_d(x)),
         }
+        spec = self.plant_settings.source
+        if spec:
+            if is_file_source(spec):
+                payload["settings"]["plant"]["source"] = relative_source(spec, Path(spec.rpartition(":")[0]).parent)
+            payload.update(g_sign=self.plant.g_sign, g0=float(self.plant.g0))
         blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()
 
-    def to_toml(self) -> str:
+    def to_toml(self, base_dir=None) -> str:
         """The design as the text of a design file (current format).
+
+        Parameters
+        ----------
+        base_dir : str or Path, optional
+            The directory the file will be in: a ``plant.source`` file is written relative to it.
 
         Returns
         -------
         str
         """
-        return tomli_w.dumps(self.to_dict())
+        data = self.to_dict()
+        spec = self.plant_settings.source
+        if base_dir is not None and spec and is_file_source(spec):
+            data["plant"]["source"] = relative_source(spec, base_dir)
+        return tomli_w.dumps(data)
 
     @classmethod
-    def from_toml(cls, text: str, source: str = "design file") -> "Design":
+    def from_toml(cls, text: str, source: str = "design file", base_dir=None) -> "Design":
         """Parse the text of a design file (a file without ``format`` is taken as the current one).
 
         Parameters
@@ -288,6 +306,8 @@ class Design:
             TOML text.
         source : str
             What to call the file in messages.
+        base_dir : str or Path, optional
+            The file's directory (a relative ``plant.source`` is relative to it).
 
         Returns
         -------
@@ -298,7 +318,7 @@ class Design:
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"design file: not valid TOML ({exc})") from None
         data.setdefault("format", DESIGN_FORMAT)
-        return cls.from_dict(data, source)
+        return cls.from_dict(data, source, base_dir)
 
 
 def load_design(path) -> Design:
@@ -326,7 +346,7 @@ def load_design(path) -> Design:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"design file {str(path)!r}: no such file")
-    return Design.from_toml(path.read_text(), str(path))
+    return Design.from_toml(path.read_text(), str(path), path.parent)
 
 
 def save_design(design: Design, path, overwrite: bool = False) -> Path:
@@ -356,6 +376,6 @@ def save_design(design: Design, path, overwrite: bool = False) -> Path:
     path = Path(path)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{str(path)!r} exists; pass overwrite=True to replace it")
-    path.write_text(design.to_toml())
+    path.write_text(design.to_toml(path.parent))
     return path
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from .file_format import renamed_hint
+from .plant_source import check_plant_keys
 from .polynomials import poly_from_roots, require_finite, require_hurwitz
 from .predictors import predictor_kind
 from .signals import Disturbance, sine
@@ -32,6 +33,11 @@ __all__ = [
 
 LEARN_MODES = ("f_and_g", "f_only")
 PROJECTIONS = ("box", "ball")
+
+
+# [plant] keys of a user plant -> their unset value (left out of the table, so registered plants' files and
+# hashes do not change)
+_USER_PLANT_KEYS = {"source": "", "f": "", "g": "", "g_d": "", "g_sign": 1, "g0": None}
 
 
 def _tuple(name: str, value, length: int | None = None) -> tuple[float, ...]:
@@ -110,12 +116,12 @@ class _Settings:
 
 @dataclass(frozen=True)
 class PlantSettings(_Settings):
-    """Which registered plant, its physical parameters, and the bounds the design relies on.
+    """Which plant (registered, a builder, or expressions), its parameters, and the bounds the design relies on.
 
     Parameters
     ----------
     name : str
-        A registered plant (``register_plant``).
+        A registered plant (``register_plant``), or the label of a plant given by ``source`` or ``f``.
     u_max : float
         Actuator saturation |u| <= u_max (> 0).
     b_d : float
@@ -124,6 +130,14 @@ class PlantSettings(_Settings):
         The region Omega where the NN approximation is claimed; their length is the plant order n.
     params : dict
         Physical parameters, overriding the plant's defaults.
+    source : str
+        ``"file.py:name"`` or ``"package.module:name"``: a plant builder (``ncskit.design.plant_source``).
+    f, g, g_d : str
+        The plant as expressions over x1..xn and ``params`` (``ncskit.design.expression``).
+    g_sign : int
+        The known sign of g, with expressions (+1 or -1).
+    g0 : float, optional
+        Lower bound of |g| on Omega, with expressions.
 
     Examples
     --------
@@ -138,10 +152,23 @@ class PlantSettings(_Settings):
     omega_lo: tuple[float, ...]
     omega_hi: tuple[float, ...]
     params: dict = field(default_factory=dict)
+    source: str = ""
+    f: str = ""
+    g: str = ""
+    g_d: str = ""
+    g_sign: int = 1
+    g0: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"plant.name = {self.name!r}: must be a registered plant name")
+        if self.g0 is not None:
+            object.__setattr__(self, "g0", _scalar("plant.g0", self.g0, positive=True))
+        for key in ("f", "g", "g_d"):  # a constant may be written as a number
+            value = getattr(self, key)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                object.__setattr__(self, key, repr(float(value)))
+        check_plant_keys(self)
         object.__setattr__(self, "u_max", _scalar("plant.u_max", self.u_max, positive=True))
         object.__setattr__(self, "b_d", _scalar("plant.b_d", self.b_d, nonneg=True))
         lo = _tuple("plant.omega_lo", self.omega_lo)
@@ -151,6 +178,15 @@ class PlantSettings(_Settings):
         object.__setattr__(self, "omega_lo", lo)
         object.__setattr__(self, "omega_hi", hi)
         object.__setattr__(self, "params", {k: _scalar(f"plant.params.{k}", v) for k, v in dict(self.params).items()})
+
+    def to_dict(self) -> dict:
+        """The section as a TOML table; the keys of a user plant appear only when set.
+
+        Returns
+        -------
+        dict
+        """
+        return {k: v for k, v in super().to_dict().items() if not (k in _USER_PLANT_KEYS and v == _USER_PLANT_KEYS[k])}
 
 
 @dataclass(frozen=True)

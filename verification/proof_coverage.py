@@ -17,7 +17,7 @@ COVERED = {
 is said by each kind's registry entry (``ncskit.design.predictors``)."""
 
 KNOWN_FIELDS = {
-    "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params"},
+    "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params", "source", "f", "g", "g_d", "g_sign", "g0"},
     "timing": {"h", "T", "rk4_substeps"},
     "companion": {"poles"},
     "basis_settings": {"lo", "hi", "points", "widths"},
