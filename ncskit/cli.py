@@ -7,7 +7,7 @@ import sys
 
 __all__ = ["main"]
 
-COMMANDS = ("demo", "export_c", "export_fmu", "simulate", "certify")
+COMMANDS = ("demo", "export_c", "export_fmu", "simulate", "certify", "identify", "experiment")
 """The modules of ``ncskit/commands``, each with ``register(subparsers)`` and ``run(args)``, in help order."""
 
 def build_parser() -> argparse.ArgumentParser:
