@@ -21,7 +21,8 @@ import numpy as np
 from ncskit.design.model import rk4
 
 __all__ = ["DATA_DIR", "IDENTIFIABLE_ORDERS", "record_experiment", "load_experiment", "identify_prior", "data_path",
-           "read_data", "check_data", "identify", "IdentificationReport", "WINDOWS_S"]
+           "read_data", "check_data", "identify", "IdentificationReport", "WINDOWS_S",
+           "HELD_OUT_BLOCKS", "NOISE_SHARE"]
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
@@ -91,14 +92,17 @@ def record_experiment(design, t_final: float = 20.0, u_limit: float = 40.0) -> n
     rate = min((hi[k] / (0.1 * hi[0])) ** (1.0 / k) for k in range(1, n)) if n >= 2 else 10.0
     w = np.array([0.37, 1.0 * rate * 0.55, 1.0 * rate * 0.93])
     amp = np.array([0.85 * hi[0], 0.055 * hi[0], 0.045 * hi[0]])
-    K = np.poly(np.full(n, -20.0))[::-1][:n]        # (s + 20)^n: [400, 40] for n = 2
+    # closed-loop poles at -20 ([400, 40] for n = 2); slower for n >= 3, whose high gains saturate u_limit
+    K = np.poly(np.full(n, -20.0 if n <= 2 else -8.0))[::-1][:n]
     g_nom = float(plant.g_function()(np.zeros(n)))
     f_lin = float(ca.Function("fx", [x], [ca.jacobian(plant.f(x), x)])(np.zeros(n))[0])
     N = int(round(t_final / h))
-    xs = np.zeros(n)
-    rows = []
     trig = (np.sin, np.cos, np.sin, np.cos)
     sign = (1.0, 1.0, -1.0, -1.0)
+    xs = np.zeros(n)
+    if n != 2:  # start on the reference (r, r', ...)(0), so that no transient saturates the input
+        xs = np.array([sign[j % 4] * np.sum(amp * w**j * trig[j % 4](0.0)) for j in range(n)])
+    rows = []
     for k in range(N):
         t = k * h
         # r^(j) = sum amp w^j sin(w t + j pi / 2), j = 0..n
@@ -260,7 +264,7 @@ def check_data(data: np.ndarray, design, min_samples: int = 0) -> float:
     bad = ~np.isfinite(data)
     if bad.any():
         i, j = np.argwhere(bad)[0]
-        raise ValueError(f"data: {_DATA_COLUMNS[j]}[{i}] = {data[i, j]!r} (NaN or inf; {int(bad.sum())} such values)")
+        raise ValueError(f"data: {_DATA_COLUMNS[j]}[{i}] = {float(data[i, j])!r} (NaN or inf; {int(bad.sum())} such values)")
     t, y, u = data.T
     N = len(t)
     if N < max(min_samples, 3):
@@ -302,8 +306,11 @@ class IdentificationReport:
         Samples dropped because the estimated state left Omega.
     window : int
         Savitzky-Golay window (samples), as given or chosen.
+    noise_sd : float
+        The estimated standard deviation of the measurement noise on y.
     train_rms, test_rms : float
-        RMS residual of the fit on the first 80 % of the samples, on those and on the held-out last 20 %.
+        RMS residual of the fit on 80 % of the samples, on those and on the 20 % held out
+        (``HELD_OUT_BLOCKS``).
     target_rms : float
         RMS of the held-out target (the scale the residuals compare to).
     gram_condition : float
@@ -326,6 +333,7 @@ class IdentificationReport:
     samples: int
     dropped: int
     window: int
+    noise_sd: float
     train_rms: float
     test_rms: float
     target_rms: float
@@ -342,9 +350,9 @@ class IdentificationReport:
         """
         lines = [
             f"samples used: {self.samples} ({self.dropped} dropped: estimated state outside Omega); "
-            f"Savitzky-Golay window {self.window} samples",
+            f"Savitzky-Golay window {self.window} samples (noise on y: sd {self.noise_sd:.3g}, estimated)",
             f"ridge weight (5-fold cross-validation): {self.ridge:.3g}",
-            f"residual RMS: fit {self.train_rms:.4g}, held-out last 20 % {self.test_rms:.4g} "
+            f"residual RMS: fit {self.train_rms:.4g}, held-out 20 % {self.test_rms:.4g} "
             f"(held-out target RMS {self.target_rms:.4g}, ratio {self.test_rms / max(self.target_rms, 1e-300):.3f})",
             f"excitation: Gram matrix condition {self.gram_condition:.3g}; "
             f"{len(self.unexcited)} of {self.prior.size} regressor columns never excited",
@@ -359,13 +367,34 @@ class IdentificationReport:
         return "\n".join(lines)
 
 
+# B-spline weights: the n-th forward difference of the n-fold integral of a zero-order-hold u, over h^n
+_HOLD_WEIGHTS = {1: [1.0], 2: [0.5, 0.5], 3: [1 / 6, 4 / 6, 1 / 6], 4: [1 / 24, 11 / 24, 11 / 24, 1 / 24]}
+
+
+def _held_input_filter(n, h, window):
+    """The filter of u that matches the Savitzky-Golay n-th derivative of y for a zero-order-hold input.
+
+    The derivative filter c annihilates polynomials of degree < n, so c = (forward difference)^n * e; the n-th
+    difference of y = the n-fold integral of the held u is h^n times the B-spline average of u; hence
+    u is filtered by h^n e * b (window - 1 weights, the first aligned with c's first).
+    """
+    from scipy.signal import savgol_coeffs
+
+    c = savgol_coeffs(window, n + 2, deriv=n, delta=h, use="dot")
+    quotient, _ = np.polydiv(c[::-1], np.poly(np.ones(n)))
+    return h**n * np.convolve(quotient[::-1], _HOLD_WEIGHTS[n])
+
+
 def _savgol_states(y, u, n, h, window):
     from scipy.signal import savgol_filter
 
     order = n + 2
     derivs = np.column_stack([savgol_filter(y, window, order, deriv=k, delta=h) for k in range(n + 1)])
-    # u is smoothed by the same filter, so both sides of x_n' = f + g u see the same averaging
-    return derivs[:, :n], derivs[:, n], savgol_filter(u, window, order)
+    # u filtered so that both sides of x_n' = f + g u see the same averaging (edges are dropped by the caller)
+    m = window // 2
+    held = np.zeros_like(u)
+    held[m: len(u) - m] = np.correlate(u, _held_input_filter(n, h, window), "valid")[: len(u) - 2 * m]
+    return derivs[:, :n], derivs[:, n], held
 
 
 def _ridge(G, b, lam):
@@ -396,14 +425,55 @@ def _regression(design, data, h, window):
     return R, target, Phi.shape[1], dropped
 
 
-def _held_out_ratio(R, target, lam=1e-6):
-    """RMS residual on the last 20 % of a fit on the first 80 %, relative to the RMS of that target."""
-    split = int(0.8 * len(R))
-    W = _ridge(R[:split].T @ R[:split], R[:split].T @ target[:split], lam)
-    return float(np.linalg.norm(R[split:] @ W - target[split:]) / max(np.linalg.norm(target[split:]), 1e-300))
+HELD_OUT_BLOCKS = (2, 7)
+"""Of the samples cut into 10 equal consecutive blocks, those held out of every fit (20 %, one in each half)."""
+
+_RIDGE_WEIGHTS = 10.0 ** np.arange(-12.0, 1.0)
 
 
-WINDOWS_S = (0.01, 0.02, 0.05, 0.1, 0.2, 0.4)
+def _held_out(rows: int) -> np.ndarray:
+    mask = np.zeros(rows, bool)
+    for k in HELD_OUT_BLOCKS:
+        mask[np.array_split(np.arange(rows), 10)[k]] = True
+    return mask
+
+
+def _cross_validate(R, target, train, folds):
+    """(relative CV error, ridge weight) of the best weight: contiguous folds of the training rows."""
+    idx = np.flatnonzero(train)
+    blocks = np.array_split(idx, folds)
+    # the Gram matrix of each block once; a fold's training Gram is the total minus its block's
+    G_b = [R[b].T @ R[b] for b in blocks]
+    t_b = [R[b].T @ target[b] for b in blocks]
+    G, t = sum(G_b), sum(t_b)
+    cv = [sum(float(np.sum((R[b] @ _ridge(G - Gk, t - tk, lam) - target[b]) ** 2))
+              for b, Gk, tk in zip(blocks, G_b, t_b)) for lam in _RIDGE_WEIGHTS]
+    k = int(np.argmin(cv))
+    return cv[k] / max(float(np.sum(target[idx] ** 2)), 1e-300), float(_RIDGE_WEIGHTS[k])
+
+
+NOISE_SHARE = 0.05
+"""The largest share of the n-th derivative estimate's RMS that measurement noise may make up (window choice)."""
+
+
+def _noise_sd(y, n):
+    """Measurement noise of y from its differences of order n + 2, where a smooth signal is negligible (MAD)."""
+    from math import comb
+
+    k = n + 2
+    return float(np.median(np.abs(np.diff(y, k))) / 0.6745 / np.sqrt(comb(2 * k, k)))
+
+
+def _noise_share(y, noise, n, h, window):
+    """RMS of the noise the Savitzky-Golay n-th derivative lets through, over the RMS of that estimate."""
+    from scipy.signal import savgol_coeffs, savgol_filter
+
+    gain = np.linalg.norm(savgol_coeffs(window, n + 2, deriv=n, delta=h))
+    signal = np.sqrt(np.mean(savgol_filter(y, window, n + 2, deriv=n, delta=h) ** 2))
+    return noise * gain / max(signal, 1e-300)
+
+
+WINDOWS_S = (0.01, 0.02, 0.05, 0.1, 0.2, 0.4, 0.8)
 """Savitzky-Golay window lengths (s) ``identify`` tries when no window is given."""
 
 
@@ -411,13 +481,14 @@ def identify(design, data: np.ndarray, window: int | None = None, folds: int = 5
     """Fit W0 from recorded (t, y, u) of a plant of order n = 1..4, with a report of the fit and excitation.
 
     The derivatives y, y', ..., y^(n) are Savitzky-Golay estimates (polynomial order n + 2), robust to
-    measurement noise; u is smoothed by the same filter, so both sides of x_n' = f + g u are averaged alike.
-    Without ``window``, each length of ``WINDOWS_S`` is tried and the one whose fit explains most of the held-out
-    target is kept (a short window lets noise through the n-th derivative, a long one smooths the signal away).
+    measurement noise; u (held constant over each sample, as applied at the actuator) is filtered by the kernel
+    that matches the n-th derivative filter, so both sides of x_n' = f + g u are averaged alike.
     The regression target y^(n) - A_s[n,:] x - g_c u = W^T psi(x, u) is solved by ridge regression whose
-    weight is chosen by 5-fold cross-validation over contiguous blocks of the first 80 % of the samples; the
-    last 20 % are held out for the reported residual, and the prior is then refitted on all samples with that
-    weight.
+    weight is chosen by 5-fold cross-validation over contiguous blocks of 80 % of the samples; the other 20 %
+    (``HELD_OUT_BLOCKS``) are held out for the reported residual, and the prior is then refitted on all samples
+    with that weight. Without ``window``, the shortest length of ``WINDOWS_S`` is taken for which the
+    measurement noise (estimated from the differences of y of order n + 2) makes up at most ``NOISE_SHARE`` of
+    the n-th derivative's estimate: a short window lets noise through, a long one biases the derivatives.
 
     Parameters
     ----------
@@ -426,7 +497,7 @@ def identify(design, data: np.ndarray, window: int | None = None, folds: int = 5
     data : (N, 3) array
         Rows (t, y, u) at a fixed sampling period (``check_data`` says why not).
     window : int, optional
-        Savitzky-Golay window in samples (odd, > n + 2); default: chosen from ``WINDOWS_S``.
+        Savitzky-Golay window in samples (odd, > n + 2); default: chosen from ``WINDOWS_S`` by the noise.
     folds : int
         Cross-validation folds.
 
@@ -458,8 +529,15 @@ def identify(design, data: np.ndarray, window: int | None = None, folds: int = 5
         windows = sorted({max(order + 3, int(round(w / h))) | 1 for w in WINDOWS_S})
         windows = [w for w in windows if 4 * w <= N] or windows[:1]
     check_data(data, design, min_samples=max(4 * windows[0], 10 * p))
-    fits = [(w, _regression(design, data, h, w)) for w in windows]
-    window, (R, target, l, dropped) = min(fits, key=lambda wf: _held_out_ratio(wf[1][0], wf[1][1]))
+    noise = _noise_sd(data[:, 1], n)
+    window = windows[-1]
+    for w in windows:  # the shortest window that keeps the noise in y^(n) under NOISE_SHARE of its signal
+        if _noise_share(data[:, 1], noise, n, h, w) <= NOISE_SHARE:
+            window = w
+            break
+    R, target, l, dropped = _regression(design, data, h, window)
+    train = ~_held_out(len(R))
+    _, lam = _cross_validate(R, target, train, folds)
     ad = design.adaptation
     # excitation: a column is excited when it reaches 5 % of its peak over Omega (phi <= 1, |u| <= u_max)
     peak = np.ones(l) if ad.learn == "f_only" else np.concatenate([np.ones(l), np.full(l, design.plant.u_max)])
@@ -468,21 +546,12 @@ def identify(design, data: np.ndarray, window: int | None = None, folds: int = 5
     if not np.any(gram):
         raise ValueError("data: no excitation (every regressor column is zero on the data)")
     cond = float(np.linalg.cond(gram))
-    split = int(0.8 * len(R))
-    blocks = np.array_split(np.arange(split), folds)
-    # the Gram matrix of each block once; a fold's training Gram is the total minus its block's
-    G_b = [R[b].T @ R[b] for b in blocks]
-    t_b = [R[b].T @ target[b] for b in blocks]
-    G_train, t_train = sum(G_b), sum(t_b)
-    lams = 10.0 ** np.arange(-12.0, 1.0)
-    cv = [sum(float(np.sum((R[b] @ _ridge(G_train - G, t_train - tb, lam) - target[b]) ** 2))
-              for b, G, tb in zip(blocks, G_b, t_b)) for lam in lams]
-    lam = float(lams[int(np.argmin(cv))])
-    W_train = _ridge(G_train, t_train, lam)
-    train = slice(0, split)
+    test = ~train
+    W_train = _ridge(R[train].T @ R[train], R[train].T @ target[train], lam)
     rms = lambda r: float(np.sqrt(np.mean(r ** 2)))  # noqa: E731
     return IdentificationReport(
         prior=_ridge(R.T @ R, R.T @ target, lam), ridge=lam, samples=len(R), dropped=dropped, window=window,
-        train_rms=rms(R[train] @ W_train - target[train]), test_rms=rms(R[split:] @ W_train - target[split:]),
-        target_rms=rms(target[split:]), gram_condition=cond, unexcited=unexcited,
+        noise_sd=noise,
+        train_rms=rms(R[train] @ W_train - target[train]), test_rms=rms(R[test] @ W_train - target[test]),
+        target_rms=rms(target[test]), gram_condition=cond, unexcited=unexcited,
         centers=np.asarray(design.basis.centers))
