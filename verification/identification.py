@@ -51,10 +51,11 @@ def data_path(plant_name: str) -> Path:
 def record_experiment(design, t_final: float = 20.0, u_limit: float = 40.0) -> np.ndarray:
     """Simulate the identification experiment (plants of order n = 1..4).
 
-    The reference r is a slow large sinusoid plus faster small ones, so that y sweeps about 90 % of Omega's
-    half-width and x2 most of its own (the fast frequencies are lowered when a higher x_k would leave its
-    bound), tracked by a linear law u = (r^(n) - f'(0) x1 + K (r - x)) / g(0) with K from (s + 20)^n, limited
-    to ``u_limit`` (the experiment's actuator range, independent of the controller's saturation u_max).
+    The reference r is a slow large sinusoid plus faster small ones about the centre c1 of Omega's x1, so that
+    y sweeps about 90 % of Omega's half-width and x2 most of its own (the fast frequencies are lowered when a
+    higher x_k would leave its bound), tracked by a linear law
+    u = (r^(n) - f(x_c) - f'(x_c) (x1 - c1) + K (r - x)) / g(x_c), x_c = (c1, 0, ..., 0), with K from
+    (s + 20)^n (s + 8 for n >= 3), limited to ``u_limit`` (the experiment's actuator range, independent of the controller's saturation u_max).
 
     Parameters
     ----------
@@ -86,28 +87,38 @@ def record_experiment(design, t_final: float = 20.0, u_limit: float = 40.0) -> n
     x = ca.SX.sym("x", n)
     u = ca.SX.sym("u")
     step = ca.Function("step", [x, u], [rk4(lambda z: plant.dynamics(z, u, 0.0), x, h, 1)])
-    hi = np.array(plant.omega.hi)
-    # position: 0.85 hi1 slow + 0.1 hi1 fast; velocity peaks near hi2
+    # around x_c = (centre of Omega's x1, 0, ..., 0); an Omega symmetric about 0 has x_c = 0 and hw = hi
+    hw = plant.omega.halfwidth
+    c1 = float(plant.omega.center[0])
+    x_c = np.zeros(n)
+    x_c[0] = c1
+    # position: 0.85 hw1 slow + 0.1 hw1 fast; velocity peaks near hw2
     # fast enough to sweep x2 (n = 2), slow enough that every x_k (k <= n) stays within about its bound
-    rate = min((hi[k] / (0.1 * hi[0])) ** (1.0 / k) for k in range(1, n)) if n >= 2 else 10.0
+    rate = min((hw[k] / (0.1 * hw[0])) ** (1.0 / k) for k in range(1, n)) if n >= 2 else 10.0
     w = np.array([0.37, 1.0 * rate * 0.55, 1.0 * rate * 0.93])
-    amp = np.array([0.85 * hi[0], 0.055 * hi[0], 0.045 * hi[0]])
+    amp = np.array([0.85 * hw[0], 0.055 * hw[0], 0.045 * hw[0]])
     # closed-loop poles at -20 ([400, 40] for n = 2); slower for n >= 3, whose high gains saturate u_limit
     K = np.poly(np.full(n, -20.0 if n <= 2 else -8.0))[::-1][:n]
-    g_nom = float(plant.g_function()(np.zeros(n)))
-    f_lin = float(ca.Function("fx", [x], [ca.jacobian(plant.f(x), x)])(np.zeros(n))[0])
+    g_nom = float(plant.g_function()(x_c))
+    f_c = float(plant.f_function()(x_c))
+    f_lin = float(ca.Function("fx", [x], [ca.jacobian(plant.f(x), x)])(x_c)[0])
     N = int(round(t_final / h))
     trig = (np.sin, np.cos, np.sin, np.cos)
     sign = (1.0, 1.0, -1.0, -1.0)
+
+    def reference(t):  # r^(j) = c1 [j = 0] + sum amp w^j sin(w t + j pi / 2), j = 0..n
+        r = [sign[j % 4] * np.sum(amp * w**j * trig[j % 4](w * t)) for j in range(n + 1)]
+        r[0] = c1 + r[0]
+        return r
+
     xs = np.zeros(n)
     if n != 2:  # start on the reference (r, r', ...)(0), so that no transient saturates the input
-        xs = np.array([sign[j % 4] * np.sum(amp * w**j * trig[j % 4](0.0)) for j in range(n)])
+        xs = np.array(reference(0.0)[:n])
     rows = []
     for k in range(N):
         t = k * h
-        # r^(j) = sum amp w^j sin(w t + j pi / 2), j = 0..n
-        r = [sign[j % 4] * np.sum(amp * w**j * trig[j % 4](w * t)) for j in range(n + 1)]
-        uk = r[n] - f_lin * xs[0]
+        r = reference(t)
+        uk = r[n] - f_c - f_lin * (xs[0] - c1)
         for j in range(n):
             uk = uk + K[j] * (r[j] - xs[j])
         uk = float(np.clip(uk / g_nom, -u_limit, u_limit))
