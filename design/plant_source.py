@@ -79,8 +79,9 @@ def resolve_source(spec: str, base_dir) -> str:
 
     Examples
     --------
-    >>> resolve_source("arm.py:arm", "/home/me/designs")
-    '/home/me/designs/arm.py:arm'
+    >>> import os
+    >>> resolve_source("arm.py:arm", "designs") == os.path.abspath("designs/arm.py") + ":arm"
+    True
     """
     where, attr = _split(spec)
     if not is_file_source(spec) or os.path.isabs(where):
@@ -104,7 +105,7 @@ def relative_source(spec: str, base_dir) -> str:
 
     Examples
     --------
-    >>> relative_source("/home/me/designs/arm.py:arm", "/home/me/designs/out")
+    >>> relative_source(resolve_source("arm.py:arm", "designs"), "designs/out")
     '../arm.py:arm'
     """
     where, attr = _split(spec)
