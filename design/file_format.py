@@ -14,6 +14,11 @@ ncskit-design/1            ncskit-design/2              why
 =========================  ===========================  ==============================================
 
 A ``/1`` file is read with the new names and a one-line ``DesignFormatWarning``; nothing else changed.
+
+``[plant]`` gained optional keys within ``/2``: ``source`` (a plant builder, ``"file.py:name"`` relative to the
+design file or ``"package.module:name"``), or ``f``, ``g``, ``g_d``, ``g0`` and ``g_sign`` (the plant as
+expressions, ``ncskit.design.expression``); see ``ncskit.design.plant_source``. A file without them is read and
+written exactly as before, so the shipped designs and their hashes are unchanged.
 """
 from __future__ import annotations
 
