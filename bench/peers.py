@@ -28,15 +28,15 @@ Machine-readable lines::
 
     PEER_PLANT_CHECK case=<name> state=<max |dx|> u_applied=<..> y_m=<..>
     PEER_TUNING <lqr|lqr_robust> T=<s> spread=<s> q1=<..> q2=<..> r=1 K=<k1>,<k2> worst=<e>
-    PEER_NMPC case=<name> make_step_mean_ms=<..> make_step_max_ms=<..> ipopt_mean_ms=<..> ipopt_max_ms=<..>
-        solves=<n> failures=<n>
+    PEER_NMPC case=<name> make_step_mean_ms=<..> make_step_max_ms=<..> cpu_mean_ms=<..> cpu_max_ms=<..>
+        ipopt_mean_ms=<..> ipopt_max_ms=<..> solves=<n> failures=<n>     (wall, CPU of make_step; IPOPT wall)
     PEER case=<name> ncskit=<e> lqr=<e> lqr_robust=<e> nmpc=<e|->
     PEER_RATIO_NOMINAL <ncskit / lqr_robust, nominal at 50 ms>
     PEER_RATIO_FAMILY <max over the inner corners of ncskit / lqr_robust>
     PEER_WIDE_MAX <max ncskit error over the wide variants>
 
 Usage: ``.venv/bin/python bench/peers.py [--design FILE] [--quick] [--nmpc all|nominal|none]``. ``--quick``: three
-cases (nominal 50 ms, one inner corner, one wide variant) over 6 s runs (window t >= 3 s), a one-stage 3 x 3
+cases (nominal 50 ms, one inner corner, one wide variant) over 4 s runs (window t >= 2 s), a one-stage 3 x 3
 tuning grid and no NMPC unless asked; its figures are for testing the bench, not for comparison.
 """
 from __future__ import annotations
@@ -177,7 +177,7 @@ def run(argv=None) -> dict:
     """
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--design", default=str(DEFAULT_DESIGN), help="ncskit design file (default %(default)s)")
-    p.add_argument("--quick", action="store_true", help="three cases, 6 s runs, coarse tuning, no NMPC")
+    p.add_argument("--quick", action="store_true", help="three cases, 4 s runs, coarse tuning, no NMPC")
     p.add_argument("--nmpc", choices=("all", "nominal", "none"), default=None,
                    help="cases the NMPC runs on: every case, the nominal plant at each delay, or none "
                         "(default: all; with --quick: none)")
@@ -189,7 +189,7 @@ def run(argv=None) -> dict:
     if design.plant.name != "pendulum":
         raise SystemExit(f"--design {args.design}: plant.name = {design.plant.name!r}; the peers model the pendulum")
     quick = args.quick
-    t_final, after = (6.0, 3.0) if quick else (20.0, 10.0)
+    t_final, after = (4.0, 2.0) if quick else (20.0, 10.0)
     stages = (3,) if quick else (7, 5, 5)
     nmpc_mode = args.nmpc or ("none" if quick else "all")
     cases = [c for c in CASES if c.name in QUICK_CASES] if quick else list(CASES)
@@ -252,7 +252,8 @@ def run(argv=None) -> dict:
                 res = run_nmpc(bench, case.T, case.params, t_final, after)
                 errors[case.name]["nmpc"] = res.error
                 log(f"PEER_NMPC case={case.name} make_step_mean_ms={res.make_step_mean * 1e3:.3g} "
-                    f"make_step_max_ms={res.make_step_max * 1e3:.3g} ipopt_mean_ms={res.ipopt_mean * 1e3:.3g} "
+                    f"make_step_max_ms={res.make_step_max * 1e3:.3g} cpu_mean_ms={res.make_step_cpu_mean * 1e3:.3g} "
+                    f"cpu_max_ms={res.make_step_cpu_max * 1e3:.3g} ipopt_mean_ms={res.ipopt_mean * 1e3:.3g} "
                     f"ipopt_max_ms={res.ipopt_max * 1e3:.3g} solves={res.solves} failures={res.failures}")
 
     # 5. ncskit, and the lines

@@ -31,8 +31,8 @@ import numpy as np
 
 from peers_plant import Pendulum, run_loop, steady_error
 
-__all__ = ["OBSERVER_POLES", "SmithModel", "smith_model", "lqr_gain", "DelayedObserver", "SmithLQR", "Tuning", "SEARCH_BOX", "scalings",
-           "tune", "run_lqr"]
+__all__ = ["OBSERVER_POLES", "SmithModel", "smith_model", "lqr_gain", "DelayedObserver", "SmithLQR", "Tuning",
+           "SEARCH_BOX", "scalings", "tune", "run_lqr", "bench_disturbance"]
 
 OBSERVER_POLES = (-200.0, -240.0, -280.0)
 """Continuous-time observer poles, -200 (1, 1.2, 1.4) [1/s]."""

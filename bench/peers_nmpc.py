@@ -12,7 +12,8 @@
   instants the last input is held. IPOPT warm-starts from the previous solution.
 
 The wall time of every ``make_step`` (what a control loop pays: do-mpc's bookkeeping included) and of every
-IPOPT call inside it are recorded.
+IPOPT call inside it are recorded, and the process CPU time of every ``make_step`` (on a shared machine the wall
+time also counts the waits for a core).
 """
 from __future__ import annotations
 
@@ -104,6 +105,7 @@ class NMPC:
         self.observer = DelayedObserver(model, self.R.shape[1], 1, xhat0)
         self.u_hold = 0.0
         self.make_step_times: list[float] = []
+        self.make_step_cpu: list[float] = []
         self.ipopt_times: list[float] = []
         self.failures = 0
         plant = design.plant
@@ -143,9 +145,10 @@ class NMPC:
             z = self.observer.z[:, 0]
             x_p = np.array(self._predict(z[:2], self.observer.stored(k).T, z[2])).ravel()
             self._now = k * self.model.h
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             self.u_hold = float(np.asarray(self._mpc.make_step(x_p[:, None])).ravel()[0])
             self.make_step_times.append(time.perf_counter() - start)
+            self.make_step_cpu.append(time.process_time() - cpu)
             self.ipopt_times.append(self._solver.last)
             self.failures += not self._mpc.solver_stats.get("success", False)
         u = np.array([self.u_hold])
@@ -225,6 +228,8 @@ class NMPCResult:
         max |y - y_d(t - T)| over the steady-state window (inf if the run went non-finite).
     make_step_mean, make_step_max : float
         Wall time of ``make_step`` [s].
+    make_step_cpu_mean, make_step_cpu_max : float
+        Process CPU time of ``make_step`` [s].
     ipopt_mean, ipopt_max : float
         Wall time of the IPOPT call inside ``make_step`` [s].
     solves, failures : int
@@ -234,6 +239,8 @@ class NMPCResult:
     error: float
     make_step_mean: float
     make_step_max: float
+    make_step_cpu_mean: float
+    make_step_cpu_max: float
     ipopt_mean: float
     ipopt_max: float
     solves: int
@@ -267,7 +274,8 @@ def run_nmpc(design, T: float, member: dict, t_final: float, after: float,
     run = run_loop(plant, ctl, h=model.h, m=model.m, x0=design.x0, disturbance=bench_disturbance(design, t))
     ref = design.reference.vector(run.t - T, 2)[0]
     error = float(steady_error(run.t, run.x[:, 0, 0], ref, after))
-    ms, ip = np.array(ctl.make_step_times), np.array(ctl.ipopt_times)
+    ms, cpu, ip = np.array(ctl.make_step_times), np.array(ctl.make_step_cpu), np.array(ctl.ipopt_times)
     return NMPCResult(error=error, make_step_mean=float(ms.mean()), make_step_max=float(ms.max()),
+                      make_step_cpu_mean=float(cpu.mean()), make_step_cpu_max=float(cpu.max()),
                       ipopt_mean=float(np.nanmean(ip)), ipopt_max=float(np.nanmax(ip)), solves=ms.size,
                       failures=ctl.failures)
