@@ -136,8 +136,8 @@ def case_design(bench, case: Case):
     return at_delay(out, case.T) if abs(case.T - bench.timing.T) > 1e-12 else out
 
 
-def ncskit_error(design, after: float) -> tuple[float, object]:
-    """max |y - y_d(t - T)| for t >= after of ``simulate(design)``, with the run.
+def ncskit_error(design, after: float) -> float:
+    """max |y - y_d(t - T)| for t >= after of ``simulate(design)``.
 
     Parameters
     ----------
@@ -146,10 +146,10 @@ def ncskit_error(design, after: float) -> tuple[float, object]:
 
     Returns
     -------
-    (float, Trajectory)
+    float
     """
     traj = simulate(design)
-    return float(steady_error(traj.t, traj.x[:, 0], traj.x_delayed_ref[:, 0], after)), traj
+    return float(steady_error(traj.t, traj.x[:, 0], traj.x_delayed_ref[:, 0], after))
 
 
 def fmt(e) -> str:
@@ -258,11 +258,11 @@ def run(argv=None) -> dict:
 
     # 5. ncskit, and the lines
     for case in cases:
-        errors[case.name]["ncskit"], _ = ncskit_error(case_design(bench, case), after)
+        errors[case.name]["ncskit"] = ncskit_error(case_design(bench, case), after)
         row = errors[case.name]
         log(f"PEER case={case.name} ncskit={fmt(row['ncskit'])} lqr={fmt(row['lqr'])} "
             f"lqr_robust={fmt(row['lqr_robust'])} nmpc={fmt(row.get('nmpc'))}")
-    by_group = {g: [c.name for c in cases if c.group == g] for g in ("nominal", "inner", "wide")}
+    by_group = {g: [c.name for c in cases if c.group == g] for g in ("inner", "wide")}
     nominal = ratio(errors["nominal_T50"]["ncskit"], errors["nominal_T50"]["lqr_robust"])
     family = max(ratio(errors[n]["ncskit"], errors[n]["lqr_robust"]) for n in by_group["inner"])
     wide = max(errors[n]["ncskit"] for n in by_group["wide"])

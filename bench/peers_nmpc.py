@@ -65,6 +65,9 @@ class NMPCSettings:
         Weights on the angle and rate errors.
     r_du : float
         Weight on input moves (u_j - u_{j-1})^2.
+    use_d_hat : bool
+        Feed the observer's disturbance estimate to the prediction and the MPC model (offset-free MPC); with
+        False both use d = 0 (the observer still estimates it, as the state estimate needs).
     """
 
     period: float = 0.01
@@ -72,6 +75,7 @@ class NMPCSettings:
     q1: float = 1e4
     q2: float = 1e2
     r_du: float = 1e-2
+    use_d_hat: bool = True
 
 
 class NMPC:
@@ -126,8 +130,12 @@ class NMPC:
         index = self._tvp_index
         tmpl.master[index["y_d"]] = yd[0]
         tmpl.master[index["y_d_dot"]] = yd[1]
-        tmpl.master[index["d_hat"]] = np.full(yd.shape[1], self.observer.z[2, 0])
+        tmpl.master[index["d_hat"]] = np.full(yd.shape[1], self._d_hat())
         return tmpl
+
+    def _d_hat(self) -> float:
+        """The disturbance the prediction and the MPC model hold: the estimate, or 0 (``use_d_hat``)."""
+        return float(self.observer.z[2, 0]) if self.settings.use_d_hat else 0.0
 
     def step(self, k: int, y_m: np.ndarray) -> np.ndarray:
         """u_k from y_m = y(t_k - T); an MPC solve every ``ratio`` samples, the input held in between.
@@ -142,8 +150,7 @@ class NMPC:
         (1,) array
         """
         if k % self.ratio == 0:
-            z = self.observer.z[:, 0]
-            x_p = np.array(self._predict(z[:2], self.observer.stored(k).T, z[2])).ravel()
+            x_p = np.array(self._predict(self.observer.z[:2, 0], self.observer.stored(k).T, self._d_hat())).ravel()
             self._now = k * self.model.h
             start, cpu = time.perf_counter(), time.process_time()
             self.u_hold = float(np.asarray(self._mpc.make_step(x_p[:, None])).ravel()[0])
