@@ -18,7 +18,7 @@ from .bounded_real import ObserverBound, theorem1a_observer
 from .certificate import Certificate, jsonable_fields
 from .containment import containment_checks, error_boxes
 from .counterexample import controller_counterexample, observer_counterexample
-from .coverage import covered_by_proof
+from .proof_coverage import covered_by_proof
 from .discrete import discrete_checks
 from .filters import filter_gains
 from .kyp import kyp_check
@@ -50,6 +50,13 @@ def certified_radii(observer: ObserverBound | None, prediction: PredictionBound 
     dict
         "observer", "observer_all_time", "output", "prediction", "sliding", "tracking", "adaptive_output",
         "adaptive_weights".
+
+    Examples
+    --------
+    >>> from ncskit.verification.adaptive import AdaptiveBound
+    >>> radii = certified_radii(None, None, None, AdaptiveBound(2.5e-4, 8e-3, 20.0, 2.6e-3))
+    >>> radii["observer"], radii["adaptive_output"]  # without Theorem 1 (a) every radius it gives is inf
+    (inf, 0.00025)
     """
     inf = math.inf
     return {
