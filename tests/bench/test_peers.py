@@ -26,12 +26,12 @@ import peers_plant  # noqa: E402
 from peers_lqr import SmithLQR, run_lqr, scalings, smith_model, tune  # noqa: E402
 from peers_plant import Pendulum, Replay, check_against_ncskit, run_loop, steady_error  # noqa: E402
 
-DESIGN = ROOT / "examples" / "pendulum.toml"
+DESIGN_FILE = ROOT / "examples" / "pendulum.toml"
 
 
 @pytest.fixture(scope="module")
 def bench():
-    return peers.bench_design(load_design(DESIGN), 2.0)
+    return peers.bench_design(load_design(DESIGN_FILE), 2.0)
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +99,7 @@ def test_steady_error_is_the_simulation_layers_max_tracking(oracle_run):
 
 
 def test_quick_bench_prints_every_line(capsys):
-    out = peers.run(["--quick", "--design", str(DESIGN)])
+    out = peers.run(["--quick", "--design", str(DESIGN_FILE)])
     text = capsys.readouterr().out
     num = r"([0-9.eE+-]+|inf)"
     rows = re.findall(rf"^PEER case=(\S+) ncskit={num} lqr={num} lqr_robust={num} nmpc=(\S+)$", text, re.M)
