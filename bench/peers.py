@@ -12,11 +12,12 @@ Columns:
   on ``design.with_(plant={"params": ...})``. For every non-oracle predictor kind the controller's model is the
   design's prior (``adaptation.prior``), the observer gains and ``g_c``; of the plant the control law reads only
   g_sign, the bound g_d (a parameter that the cases keep) and u_max. So changing m and l changes the simulated
-  plant alone. At another delay the rollout keeps its block length (``tracking.at_delay``).
+  plant alone. Every case sets its own delay on the design (``with_delay``: the rollout keeps its block length),
+  so the design file may be written for any delay, or for unequal delays.
 - ``lqr``: discrete LQR + Luenberger observer with a disturbance state + exact linear prediction over 2T + reference
   feed-forward + disturbance cancellation, on the nominal linearisation (``peers_lqr``), with Q tuned on the
-  nominal plant with f and g scaled by 1 +- 20 % (worst case over the scalings), at the design's own delay. The
-  same gains run at every delay, with the observer and predictor built for the case's delay.
+  nominal plant with f and g scaled by 1 +- 20 % (worst case over the scalings), at T = 50 ms (``NOMINAL_T``).
+  The same gains run at every delay, with the observer and predictor built for the case's delay.
 - ``lqr_robust``: the same tuned on 1 +- 30 %.
 - ``nmpc``: do-mpc (CasADi + IPOPT) on the nominal nonlinear model, 10 ms period, 30 steps, from the state predicted
   over 2T (``peers_nmpc``); its mean and max solve times are printed. ``-`` where it was not run.
@@ -62,6 +63,10 @@ from tracking import at_delay  # noqa: E402
 DEFAULT_DESIGN = Path(__file__).resolve().parent.parent / "examples" / "pendulum.toml"
 
 
+NOMINAL_T = 0.05
+"""The delay each way of every case but the delay cases, and the delay the linear peers are tuned at [s]."""
+
+
 @dataclass(frozen=True)
 class Case:
     """One test plant: changes of the nominal parameters, the delay each way, and its group.
@@ -78,7 +83,7 @@ class Case:
 
     name: str
     params: dict = field(default_factory=dict)
-    T: float = 0.05
+    T: float = NOMINAL_T
     group: str = "nominal"
 
 
@@ -118,6 +123,52 @@ def bench_design(design, t_final: float):
     return design.with_(reference=REFERENCE, scenario={**DISTURBANCE, "t_final": t_final})
 
 
+def with_delay(design, T: float):
+    """``design`` with the delay T each way, whatever delay it was written for, the rollout's block length kept.
+
+    A design written with unequal delays gets T both ways. A predictor that counts its rollout blocks over the
+    horizon (``predictor.blocks``) gets the count that keeps the samples per block (``tracking.at_delay``); one
+    that states the block length itself keeps it as it is.
+
+    Parameters
+    ----------
+    design : Design
+    T : float
+        Delay each way [s], a positive multiple of ``timing.h``.
+
+    Returns
+    -------
+    Design
+    """
+    h = design.timing.h
+    m = int(round(T / h))
+    if m < 1 or abs(m * h - T) > 1e-12:
+        raise ValueError(f"T = {T!r}: must be a positive multiple of timing.h = {h!r}")
+    if equal_delay(design) == m * h:
+        return design
+    if hasattr(design.predictor, "blocks"):
+        return at_delay(design, m * h)
+    return design.with_(timing={"T": m * h})
+
+
+def equal_delay(design) -> float | None:
+    """The design's delay each way [s], or None when its two delays differ.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    float or None
+    """
+    timing = design.timing
+    T = getattr(timing, "T", None)
+    if getattr(timing, "T_sc", None) is not None and timing.T_sc != getattr(timing, "T_ca", None):
+        return None
+    return T
+
+
 def case_design(bench, case: Case):
     """The ncskit design on the case's plant and delay (the controller's own settings unchanged).
 
@@ -133,7 +184,7 @@ def case_design(bench, case: Case):
     """
     # merged, not replaced: a missing parameter would fall back to the registry default (g_d among them)
     out = bench.with_(plant={"params": {**bench.plant.params, **case.params}}) if case.params else bench
-    return at_delay(out, case.T) if abs(case.T - bench.timing.T) > 1e-12 else out
+    return with_delay(out, case.T)
 
 
 def ncskit_error(design, after: float) -> float:
@@ -194,13 +245,18 @@ def run(argv=None) -> dict:
     nmpc_mode = args.nmpc or ("none" if quick else "all")
     cases = [c for c in CASES if c.name in QUICK_CASES] if quick else list(CASES)
     bench = bench_design(design, t_final)
-    T0 = bench.timing.T
+    # the peers' nominal model, timing and initial states: the design at the nominal delay
+    nominal = with_delay(bench, NOMINAL_T)
+    T0 = NOMINAL_T
     start = time.perf_counter()
 
     def log(line: str) -> None:
         print(line, flush=True)
 
-    log(f"design {args.design} (hash {bench.hash[:12]}, predictor {bench.predictor.kind!r}, T = {T0 * 1e3:g} ms), "
+    written = equal_delay(design)
+    written = f"T = {written * 1e3:g} ms" if written is not None else "unequal delays"
+    log(f"design {args.design} (hash {bench.hash[:12]}, predictor {bench.predictor.kind!r}, {written}; every case "
+        f"sets its own delay), "
         f"{t_final:g} s runs, error max |y - y_d(t - T)| for t >= {after:g} s" + (" [quick]" if quick else ""))
 
     # 1. the numpy loop against ncskit's own loop
@@ -220,7 +276,7 @@ def run(argv=None) -> dict:
     for label, spread in SPREADS.items():
         log(f"tuning {label}: Q = diag(q1, q2), R = 1, worst case over f, g scaled by 1 +- {spread:g}, T = "
             f"{T0 * 1e3:g} ms")
-        tuning = tune(bench, T0, spread, t_final=t_final, after=after, stages=stages, log=log)
+        tuning = tune(nominal, T0, spread, t_final=t_final, after=after, stages=stages, log=log)
         gains[label] = tuning.K
         log(f"PEER_TUNING {label} T={T0:g} spread={spread:g} q1={tuning.q1:.4g} q2={tuning.q2:.4g} r=1 "
             f"K={tuning.K[0]:.4g},{tuning.K[1]:.4g} worst={tuning.objective:.4g}")
@@ -230,9 +286,9 @@ def run(argv=None) -> dict:
     labels = list(SPREADS)
     for T in sorted({c.T for c in cases}):
         at_T = [c for c in cases if c.T == T]
-        sm = smith_model(bench, T)
-        runs, _ = run_lqr(bench, sm, np.array([gains[lab] for lab in labels]), [c.params for c in at_T], t_final)
-        ref = bench.reference.vector(runs.t - T, 2)[0]
+        sm = smith_model(nominal, T)
+        runs, _ = run_lqr(nominal, sm, np.array([gains[lab] for lab in labels]), [c.params for c in at_T], t_final)
+        ref = nominal.reference.vector(runs.t - T, 2)[0]
         e = steady_error(runs.t, runs.x[:, 0, :], ref, after).reshape(len(labels), len(at_T))
         for i, lab in enumerate(labels):
             for j, c in enumerate(at_T):
@@ -249,7 +305,7 @@ def run(argv=None) -> dict:
             nmpc_cases = []
         for case in cases:
             if case.name in nmpc_cases:
-                res = run_nmpc(bench, case.T, case.params, t_final, after)
+                res = run_nmpc(nominal, case.T, case.params, t_final, after)
                 errors[case.name]["nmpc"] = res.error
                 log(f"PEER_NMPC case={case.name} make_step_mean_ms={res.make_step_mean * 1e3:.3g} "
                     f"make_step_max_ms={res.make_step_max * 1e3:.3g} cpu_mean_ms={res.make_step_cpu_mean * 1e3:.3g} "

@@ -16,8 +16,8 @@ delay T = m h each way; at step k the controller has y_m = y(t_k - T) and the in
   input for the reference (x_p = x(t_k + T) aims at x_d(t_k), as the ncskit controller's does).
 - **Tuning** (``tune``): (q1, q2) minimise the worst tracking error over the nominal plant with f and g scaled
   by every combination of 1 - s, 1, 1 + s (never over a test plant), by a coarse log grid and then finer ones
-  around the best point, each evaluated in one batched run of ``peers_plant``. ``bench/peers.py`` tunes at the
-  design's own delay and keeps the gains at the other delays: at T = 200 ms no Q of the search box keeps every
+  around the best point, each evaluated in one batched run of ``peers_plant``. ``bench/peers.py`` tunes at T = 50 ms
+  and keeps the gains at the other delays: at T = 200 ms no Q of the search box keeps every
   plant of the +-20 % set bounded, so a per-delay tuning would have nothing to choose from.
 """
 from __future__ import annotations

@@ -273,8 +273,9 @@ def check_against_ncskit(design, traj) -> dict:
     Returns
     -------
     dict
-        ``state`` (max |x_numpy - x_ncskit| over the run), ``u_applied`` and ``y_m`` (max difference of the
-        two delay lines' outputs).
+        ``state`` (max |x_numpy - x_ncskit| over the run), ``u_applied`` (max difference of the actuator
+        lines' outputs) and ``y_m`` (of the sensor lines' outputs from sample m on: before it the line holds
+        what the loop starts with, not a measurement, and a design's start-up may treat it its own way).
 
     Examples
     --------
@@ -292,5 +293,5 @@ def check_against_ncskit(design, traj) -> dict:
     return {
         "state": float(np.max(np.abs(run.x[:, :, 0] - traj.x))),
         "u_applied": float(np.max(np.abs(run.u_applied[:, 0] - traj.u_applied))),
-        "y_m": float(np.max(np.abs(run.y_m[:, 0] - traj.y_m))),
+        "y_m": float(np.max(np.abs(run.y_m[design.timing.m:, 0] - traj.y_m[design.timing.m:]))),
     }

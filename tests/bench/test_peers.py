@@ -1,6 +1,6 @@
 """The peer benchmark (bench/peers.py): its numpy loop, the LQR peer's pieces, its tuning search and its output.
 
-Short runs only. The bench's peers need the bench extras (python-control, do-mpc); without them these tests skip.
+Short runs only. python-control is a test extra; the NMPC test skips without do-mpc (a bench extra).
 """
 from __future__ import annotations
 
@@ -98,6 +98,7 @@ def test_steady_error_is_the_simulation_layers_max_tracking(oracle_run):
     assert float(e) == tracking_metrics(traj, after=1.0)["max_tracking"]
 
 
+@pytest.mark.slow  # four ncskit loops are built (about 1.5 s each)
 def test_quick_bench_prints_every_line(capsys):
     out = peers.run(["--quick", "--design", str(DESIGN_FILE)])
     text = capsys.readouterr().out
@@ -134,3 +135,16 @@ def test_nmpc_tracks_the_nominal_plant(bench):
     assert res.solves == 60 and res.failures == 0
     assert res.error < 0.01
     assert 0 < res.ipopt_mean <= res.make_step_mean
+
+
+def test_every_case_runs_at_its_own_delay_whatever_the_design_file_was_written_for():
+    written = load_design(DESIGN_FILE).with_(timing={"T": 0.02}, predictor={"blocks": 2})  # 20 samples a block
+    bench = peers.bench_design(written, 2.0)
+    for case in peers.CASES:
+        d = peers.case_design(bench, case)
+        assert d.timing.T == pytest.approx(case.T, abs=1e-15)
+        assert 2 * d.timing.m // d.predictor.blocks == 20
+        assert {k: d.plant.params[k] for k in case.params} == case.params
+    assert peers.with_delay(bench, 0.02) is bench
+    with pytest.raises(ValueError, match="T = 0.0005"):
+        peers.with_delay(bench, 0.0005)
