@@ -9,6 +9,8 @@ One concept per module:
 - ``scenario``: seeded scenarios built from a design's ``[scenario]`` (``Scenario``, ``named_scenario``);
 - ``baselines``: every baseline of one design on one scenario (the delay-free ideal and the
   registered baseline predictor kinds);
+- ``lqr_baseline``: the textbook design a control engineer would write instead (discrete LQR +
+  disturbance observer + exact linear prediction over 2T, Q tuned by ``bench/peers.py``) in the same loop;
 - ``crosscheck``: CVODES (``casadi.integrator``) against the RK4-stepped plant;
 - ``monte_carlo``: runs over initial states and disturbances via CasADi ``map`` with threads;
 - ``validation``: a Certificate's radii and Lyapunov decay checked on trajectories;
@@ -21,6 +23,7 @@ modules: a package attribute of the same name would hide the module.
 """
 from .baselines import BaselineRun, baseline_design, baseline_labels, baseline_table, baseline_variants, run_baselines
 from .crosscheck import CrossCheck, cvodes_plant_step
+from .lqr_baseline import TUNED_Q, LQRSmith, lqr_smith, simulate_lqr_smith
 from .monte_carlo import MonteCarloRadius, MonteCarloResult, validate_monte_carlo
 from .networked import BACKENDS, Trajectory, error_norms, simulate, simulate_scenario, tracking_metrics
 from .report import (
@@ -58,6 +61,11 @@ __all__ = [
     "run_baselines",
     "BaselineRun",
     "baseline_table",
+    # the textbook peer
+    "simulate_lqr_smith",
+    "lqr_smith",
+    "LQRSmith",
+    "TUNED_Q",
     # ensembles and the continuous-time cross-check
     "MonteCarloResult",
     "validate_monte_carlo",

@@ -6,8 +6,9 @@
 - ``simulation_report(design, scenario)`` -> ``SimulationReport``: the baselines, the validation step, an
   optional CVODES cross-check and Monte Carlo; its text (``lines``), its ``table``, ``arrays`` and
   ``summary_markdown``, and ``write(out)`` for the npz, the plots, the validation JSON and the summary.
-- ``method_comparison(design)`` -> ``MethodComparison``: every registered baseline predictor kind on the
-  design's own scenario, as the demo's table and figure.
+- ``method_comparison(design)`` -> ``MethodComparison``: every registered baseline predictor kind, and the tuned
+  LQR + Smith baseline (``lqr_baseline``) for a second-order plant, on the design's own scenario, as the demo's
+  table and figure.
 
 The command line parses its arguments, calls these and prints what they return.
 """
@@ -23,8 +24,9 @@ from ncskit.design.predictors import predictor_kind, predictor_kinds
 
 from .baselines import BaselineRun, baseline_table, run_baselines
 from .crosscheck import CrossCheck
+from .lqr_baseline import LQR_LABEL, simulate_lqr_smith
 from .monte_carlo import MonteCarloResult
-from .networked import BACKENDS, Trajectory, simulate_scenario
+from .networked import BACKENDS, Trajectory, simulate_scenario, tracking_metrics
 from .scenario import Scenario, scenario_from_design
 from .validation import Validation, validate
 
@@ -446,7 +448,7 @@ def method_label(kind: str) -> str:
 
 @dataclass(frozen=True)
 class MethodComparison:
-    """Every registered baseline predictor kind on the design's own scenario (``ncskit demo``).
+    """Every registered baseline predictor kind and the tuned LQR + Smith baseline on one scenario (``ncskit demo``).
 
     Parameters
     ----------
@@ -454,17 +456,21 @@ class MethodComparison:
         The runs, labelled with each kind's registry label.
     kinds : tuple of str
         The predictor kind of each run, in table order.
+    lqr : Trajectory, optional
+        The tuned LQR + Smith baseline (``lqr_baseline.simulate_lqr_smith``) on the same scenario, the last row;
+        None for a plant it is not written for (not second-order).
 
     Examples
     --------
     >>> from ncskit.design import pendulum_design
     >>> comparison = method_comparison(pendulum_design().with_(scenario={"t_final": 0.2}))
-    >>> comparison.kinds[0], list(comparison.runs())[-1]
-    ('rollout', 'true model (oracle baseline)')
+    >>> comparison.kinds[0], list(comparison.runs())[-2:]
+    ('rollout', ['true model (oracle baseline)', 'tuned LQR + Smith predictor'])
     """
 
     baselines: BaselineRun
     kinds: tuple
+    lqr: Trajectory | None = None
 
     def runs(self) -> dict:
         """The trajectories by the demo's labels (``method_label``), in table order.
@@ -474,7 +480,8 @@ class MethodComparison:
         dict
             Label -> Trajectory.
         """
-        return {method_label(kind): self.baselines.trajectories[predictor_kind(kind).label] for kind in self.kinds}
+        runs = {method_label(kind): self.baselines.trajectories[predictor_kind(kind).label] for kind in self.kinds}
+        return runs | ({LQR_LABEL: self.lqr} if self.lqr is not None else {})
 
     def table(self) -> str:
         """The steady-state errors, the largest input and the wall time of each run.
@@ -486,9 +493,11 @@ class MethodComparison:
         after = self.baselines.after
         header = f"{'method':32s} {'max|e|':>10s} {'RMS e':>10s} {'max obs err':>12s} {'max|u|':>8s} {'wall [s]':>9s}"
         lines = [f"steady state (t >= {after:g} s), e = y - y_d(t-T):", header, "-" * len(header)]
-        for kind in self.kinds:
-            m = self.baselines.metrics[predictor_kind(kind).label]
-            lines.append(f"{method_label(kind):32s} {m['max_tracking']:10.4g} {m['rms_tracking']:10.4g} "
+        rows = [(method_label(kind), self.baselines.metrics[predictor_kind(kind).label]) for kind in self.kinds]
+        if self.lqr is not None:
+            rows.append((LQR_LABEL, tracking_metrics(self.lqr, after)))
+        for label, m in rows:
+            lines.append(f"{label:32s} {m['max_tracking']:10.4g} {m['rms_tracking']:10.4g} "
                          f"{m['max_observer']:12.4g} {m['max_u']:8.3g} {m['wall_time']:9.2f}")
         return "\n".join(lines)
 
@@ -510,9 +519,10 @@ class MethodComparison:
 
 
 def method_comparison(design, progress: bool = False) -> MethodComparison:
-    """Run every registered baseline predictor kind on the design's own scenario.
+    """Run every registered baseline predictor kind and the tuned LQR + Smith baseline on the design's scenario.
 
-    The steady-state window starts at min(10 s, half the horizon).
+    The steady-state window starts at min(10 s, half the horizon). The LQR + Smith baseline runs for a
+    second-order plant only (``lqr_baseline``).
 
     Parameters
     ----------
@@ -534,4 +544,5 @@ def method_comparison(design, progress: bool = False) -> MethodComparison:
     kinds = tuple(k.name for k in predictor_kinds() if k.baseline)
     run = run_baselines(design, labels=[predictor_kind(k).label for k in kinds],
                         after=min(10.0, design.scenario.t_final / 2), progress=progress)
-    return MethodComparison(baselines=run, kinds=kinds)
+    lqr = simulate_lqr_smith(design, run.scenario) if design.n == 2 else None
+    return MethodComparison(baselines=run, kinds=kinds, lqr=lqr)

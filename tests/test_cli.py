@@ -16,7 +16,8 @@ def test_demo_table_and_plots(tmp_path):
     short.write_text(text)
     res = run("demo", str(short), "--out", "out", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    for label in ("NN rollout", "classic Smith", "no compensation", "true model (oracle baseline)"):
+    for label in ("NN rollout", "classic Smith", "no compensation", "true model (oracle baseline)",
+                  "tuned LQR + Smith predictor"):
         assert label in res.stdout
     assert "max|e|" in res.stdout and "wall" in res.stdout
     assert (tmp_path / "out" / "demo_tracking.png").stat().st_size > 10_000
