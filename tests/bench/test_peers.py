@@ -128,7 +128,7 @@ def test_bad_design_file_is_one_line(tmp_path):
 
 
 def test_nmpc_tracks_the_nominal_plant(bench):
-    pytest.importorskip("do_mpc")
+    pytest.importorskip("do_mpc", reason="do-mpc is a bench extra (pip install -e '.[bench]')")
     from peers_nmpc import run_nmpc
 
     res = run_nmpc(bench, 0.05, {}, 0.6, 0.4)
