@@ -166,8 +166,8 @@ UNANALYSED = [
     ("timing.startup", dict(timing={"startup": "hold"})),
     ("timing.settle", dict(timing={"startup": "hold", "settle": 0.05})),
     ("controller.shaping_poles", dict(timing={"startup": "hold"}, controller={"shaping_poles": [-3.0, -3.5]})),
-    ("timing.T_sc", dict(timing={"T_sc": 0.04, "T_ca": 0.06})),
 ]
+# unequal constant delays are covered (horizon T_sc + T_ca): tests/verification/test_unequal_delays.py
 
 
 @pytest.mark.parametrize("setting,change", UNANALYSED, ids=[u[0] for u in UNANALYSED])
