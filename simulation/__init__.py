@@ -10,17 +10,21 @@ One concept per module:
 - ``baselines``: every baseline of one design on one scenario (the delay-free ideal and the
   registered baseline predictor kinds);
 - ``crosscheck``: CVODES (``casadi.integrator``) against the RK4-stepped plant;
-- ``monte_carlo``: runs over initial states and disturbances via CasADi ``map`` with threads;
+- ``monte_carlo``: runs over initial states and disturbances, in lockstep batches (``compiled.BatchedLoop``);
+- ``engine``: where independent tasks run (``Engine``: this process, local workers or a Dask cluster);
+- ``campaign``: the Monte Carlo of a grid of designs x conditions as one table (``Condition``, ``Campaign``);
 - ``validation``: a Certificate's radii and Lyapunov decay checked on trajectories;
 - ``report``: what the command line prints and writes: ``validation_step`` (a certificate checked on the
   design's run), ``simulation_report`` (``ncskit simulate``) and ``method_comparison`` (``ncskit demo``);
 - ``plots``: PNG/PDF figures (matplotlib is loaded when a plot function is first used).
 
-The functions ``monte_carlo.monte_carlo`` and ``crosscheck.crosscheck`` are reached through their
-modules: a package attribute of the same name would hide the module.
+The functions ``monte_carlo.monte_carlo``, ``campaign.campaign`` and ``crosscheck.crosscheck`` are reached
+through their modules: a package attribute of the same name would hide the module.
 """
 from .baselines import BaselineRun, baseline_design, baseline_labels, baseline_table, baseline_variants, run_baselines
+from .campaign import CAMPAIGN_COLUMNS, Campaign, Condition
 from .crosscheck import CrossCheck, cvodes_plant_step
+from .engine import Engine, task_seeds
 from .monte_carlo import MonteCarloRadius, MonteCarloResult, validate_monte_carlo
 from .networked import BACKENDS, Trajectory, error_norms, simulate, simulate_scenario, tracking_metrics
 from .report import (
@@ -64,6 +68,12 @@ __all__ = [
     "MonteCarloRadius",
     "CrossCheck",
     "cvodes_plant_step",
+    # where tasks run, and campaigns over designs x conditions
+    "Engine",
+    "task_seeds",
+    "Condition",
+    "Campaign",
+    "CAMPAIGN_COLUMNS",
     # validation of a certificate
     "validate",
     "Validation",

@@ -41,7 +41,8 @@ from ncskit.design.codegen import fill_placeholders, generate_c
 
 __all__ = ["compiled_rollout", "CompiledRollout", "CompiledLoop", "compiled_loop", "cache_dir", "compile_function",
            "loop_function", "rollout_function", "prune_cache", "CFLAGS", "OPTIONAL_CFLAGS", "CACHE_MAX_AGE_DAYS",
-           "LOADED_LIBRARIES_MAX", "COMPILED_LOOPS_MAX"]
+           "LOADED_LIBRARIES_MAX", "COMPILED_LOOPS_MAX", "BatchedLoop",
+           "lane_step_source", "BATCH_LANES", "LANE_TARGETS"]
 
 CFLAGS = ("-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-fPIC", "-shared")
 """IEEE-preserving optimisation flags (no -ffast-math: NaN/inf of diverging runs stay visible; no FMA
@@ -606,3 +607,245 @@ def compiled_rollout(design, steps: int, with_states: bool = True) -> CompiledRo
     10
     """
     return CompiledRollout(design, steps, with_states)
+
+
+BATCH_LANES = 4
+"""Runs a ``BatchedLoop`` advances in lockstep per thread (bench/speed.py measures the choice)."""
+
+LANE_TARGETS = {2: None, 4: "avx2", 8: "avx512f"}
+"""Instruction set of the lane code per lane count: 2 lanes fit the SSE2 registers every x86-64 has,
+4 the AVX2 ones, 8 the AVX-512 ones. Wider vectors change no result (the same IEEE operations lane by
+lane, no FMA contraction); a CPU without the instruction set runs 2 lanes."""
+
+_BATCH_DRIVER = Path(__file__).with_name("c") / "batch_driver.c"
+_F0_HEAD = re.compile(r"^static int casadi_f0\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
+                      r"casadi_real\* w, int mem\) \{$")
+_DECLARATION = re.compile(r"^casadi_real (a\d+(, a\d+)*);$")
+_INPUT = re.compile(r"^(a\d+)=arg\[(\d+)\]\? arg\[\2\]\[(\d+)\] : 0;$")
+_OUTPUT = re.compile(r"^if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]=(a\d+);$")
+_CONSTANT = re.compile(r"^(a\d+)=([-+0-9.eE]+);$")
+_ASSIGN = re.compile(r"^a\d+=[^;]*;$")
+# lane-wise calls of these functions; any other call, or a comparison, leaves the step unbatched
+_CALLS = {"exp": 1, "log": 1, "sin": 1, "cos": 1, "tan": 1, "sqrt": 1, "fabs": 1, "tanh": 1, "atan": 1, "asin": 1,
+          "acos": 1, "sinh": 1, "cosh": 1, "floor": 1, "ceil": 1, "erf": 1, "casadi_fmin": 2, "casadi_fmax": 2,
+          "pow": 2, "atan2": 2, "fmod": 2}
+_ALLOWED = re.compile(r"^[0-9_=().*/+\-eE ,;]*$")
+
+
+def lane_step_source(source: str, name: str, lanes: int) -> str:
+    """C of ``name(arg, res)``: CasADi's generated ``casadi_f0`` on vectors of ``lanes`` independent runs.
+
+    CasADi writes an SX function's body as one statement per operation on scalar locals
+    (``a012=(a003*a007);``, ``a000=arg[0]? arg[0][0] : 0;``, ``if (res[1]!=0) res[1][4]=a020;``).
+    Here every local is a GCC vector of ``lanes`` doubles (one lane per run): +, -, *, / act lane by
+    lane with IEEE rounding, library functions are called lane by lane, inputs are gathered from
+    ``arg[j * lanes + lane]`` and outputs scattered to ``res[j * lanes + lane]``. Each lane performs
+    the operations of the original function in its order, so it computes the same bits, while one
+    vector instruction serves all lanes and the lanes' independent chains overlap.
+
+    Parameters
+    ----------
+    source : str
+        C that CasADi generated for one SX function (its only ``casadi_f0``).
+    name : str
+        Name of the C function written.
+    lanes : int
+        Lanes (2, 4 or 8).
+
+    Returns
+    -------
+    str
+        Static C: the vector type, the lane-wise helpers and ``int name(const casadi_real** arg, casadi_real** res)``.
+
+    Raises
+    ------
+    ValueError
+        When the body holds another kind of statement (a comparison, a call without a lane-wise
+        version): such a step is not batched.
+
+    Examples
+    --------
+    >>> x = ca.SX.sym("x")
+    >>> src = generate_c(ca.Function("ncs_doc_sq", [x], [x * x + 1]))["ncs_doc_sq.c"]
+    >>> [ln.strip() for ln in lane_step_source(src, "sq2", 2).splitlines()[-6:-3]]
+    ['a0=ncs_sq(a0);', 'a1=ncs_splat(1.);', 'a0=(a0+a1);']
+    """
+    if lanes not in (2, 4, 8):
+        raise ValueError(f"lanes = {lanes!r}: need 2, 4 or 8")
+    lines = source.splitlines()
+    heads = [i for i, ln in enumerate(lines) if _F0_HEAD.match(ln)]
+    if len(heads) != 1 or "casadi_f1(" in source:
+        raise ValueError("lane_step_source: need C with exactly one generated function casadi_f0")
+    body = []
+    used = set()
+    for ln in lines[heads[0] + 1:]:
+        text = ln.strip()
+        if text == "}":
+            break
+        if text == "return 0;":
+            body.append("  return 0;")
+            continue
+        decl, inp, outp, const = (p.match(text) for p in (_DECLARATION, _INPUT, _OUTPUT, _CONSTANT))
+        if decl:
+            body.append("  ncs_vec " + decl.group(1) + ";")
+        elif inp:
+            body.append(f"  {inp.group(1)}=ncs_load(arg + {inp.group(2)} * {lanes}, {inp.group(3)});")
+        elif outp:
+            body.append(f"  ncs_store(res + {outp.group(1)} * {lanes}, {outp.group(2)}, {outp.group(3)});")
+        elif const:
+            body.append(f"  {const.group(1)}=ncs_splat({const.group(2)});")
+        elif _ASSIGN.match(text):
+            expr = text.replace("casadi_sq(", "ncs_sq(")
+            for fn in re.findall(r"\b([A-Za-z_]\w*)\(", expr):
+                if fn != "ncs_sq" and fn not in _CALLS:
+                    raise ValueError(f"lane_step_source: no lane-wise {fn}() (statement {text[:80]!r})")
+                used.add(fn)
+            stripped = re.sub(r"\b([A-Za-z_]\w*)\(", "(", expr)
+            if not _ALLOWED.match(stripped.replace("a", "")):
+                raise ValueError(f"lane_step_source: statement {text[:80]!r} is not arithmetic on locals")
+            body.append("  " + re.sub(r"\b(exp|log|sin|cos|tan|sqrt|fabs|tanh|atan|asin|acos|sinh|cosh|floor|ceil|"
+                                      r"erf|casadi_fmin|casadi_fmax|pow|atan2|fmod)\(", r"ncs_\1(", expr))
+        else:
+            raise ValueError(f"lane_step_source: statement {text[:80]!r} is not one operation on scalar locals")
+    else:
+        raise ValueError("lane_step_source: casadi_f0 has no end")
+    lane_loop = f"for (l = 0; l < {lanes}; ++l)"
+    head = [f"typedef casadi_real ncs_vec __attribute__((vector_size({8 * lanes})));",
+            f"static inline ncs_vec ncs_load(const casadi_real** p, casadi_int i) {{ ncs_vec v; int l; "
+            f"{lane_loop} v[l] = p[l] ? p[l][i] : 0; return v; }}",
+            f"static inline void ncs_store(casadi_real** p, casadi_int i, ncs_vec v) {{ int l; "
+            f"{lane_loop} if (p[l]) p[l][i] = v[l]; }}",
+            f"static inline ncs_vec ncs_splat(casadi_real c) {{ ncs_vec v; int l; {lane_loop} v[l] = c; return v; }}",
+            "static inline ncs_vec ncs_sq(ncs_vec x) { return x*x; }"]
+    for fn in sorted(used - {"ncs_sq"}):
+        c_fn = {"casadi_fmin": "fmin", "casadi_fmax": "fmax"}.get(fn, fn)
+        if _CALLS[fn] == 1:
+            head.append(f"static inline ncs_vec ncs_{fn}(ncs_vec x) {{ ncs_vec r; int l; {lane_loop} "
+                        f"r[l] = {c_fn}(x[l]); return r; }}")
+        else:
+            head.append(f"static inline ncs_vec ncs_{fn}(ncs_vec x, ncs_vec y) {{ ncs_vec r; int l; {lane_loop} "
+                        f"r[l] = {c_fn}(x[l], y[l]); return r; }}")
+    code = head + [f"static int {name}(const casadi_real** arg, casadi_real** res) {{"] + body + ["}"]
+    target = LANE_TARGETS[lanes]
+    if target:
+        # only this code uses the wider instructions; the driver checks the CPU before calling it
+        code = ["#pragma GCC push_options", f'#pragma GCC target("{target}")', *code, "#pragma GCC pop_options"]
+    return "\n".join(code) + "\n"
+
+
+def _batch_source(step: ca.Function, key: str, lanes: int) -> tuple[str, bytes]:
+    """(exported name, C source): ``step`` generated by CasADi, its lane version and the batched driver."""
+    tag = hashlib.sha256(key.encode()).hexdigest()[:12]
+    step_name = f"ncs_step_{tag}"
+    renamed = ca.Function(step_name, step.sx_in(), step.call(step.sx_in()))
+    generated = generate_c(renamed)[f"{step_name}.c"]
+    name = f"ncs_loopb{lanes}_{tag}"
+    step_b = f"ncs_stepb{lanes}_{tag}"
+    target = LANE_TARGETS[lanes]
+    fields = {"NAME": name, "STEPB": step_b, "S": step.size1_in(0), "NR": step.size1_in(1),
+              "ND": step.size1_out(1), "LANES": lanes,
+              "SUPPORTED": f'__builtin_cpu_supports("{target}")' if target else "1"}
+    driver = fill_placeholders(_BATCH_DRIVER.read_text(), fields, "simulation/c/batch_driver.c")
+    return name, (generated + "\n" + lane_step_source(generated, step_b, lanes) + "\n" + driver).encode()
+
+
+class BatchedLoop:
+    """Many runs of the compiled loop in lockstep, ``lanes`` at a time, called through ctypes.
+
+    ``run(states0, R, D)`` advances B runs (any B) for ``R.shape[1]`` samples with a shared
+    reference and one disturbance row per run. Every run equals ``CompiledLoop.run`` of that run
+    bit for bit (``simulation/c/batch_driver.c``); the gain is throughput: one run's step is a chain
+    of dependent operations, the lanes' chains overlap.
+
+    Parameters
+    ----------
+    design : Design
+        The design whose loop is compiled.
+    lanes : int
+        Runs advanced together per call of the step: 2, 4 or 8 (default ``BATCH_LANES``; 2 on a CPU
+        without the instruction set of ``LANE_TARGETS[lanes]``; ``self.lanes`` says which).
+    directory : Path, optional
+        Cache directory.
+
+    Raises
+    ------
+    ValueError
+        When ``lanes`` is not 2, 4 or 8, or the step has no lane-wise form (``lane_step_source``).
+
+    Examples
+    --------
+    >>> from ncskit.design import initial_loop_state, pendulum_design
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    >>> S0 = np.stack([initial_loop_state(design)] * 3)
+    >>> final, diags = BatchedLoop(design, lanes=2).run(S0, np.zeros((3, 5)), np.zeros((3, 5)))
+    >>> final.shape, diags.shape[:2]
+    ((3, 152), (3, 5))
+    """
+
+    def __init__(self, design, lanes: int = BATCH_LANES, directory: Path | None = None):
+        step = loop_step(design)
+        if lanes not in LANE_TARGETS:
+            raise ValueError(f"lanes = {lanes!r}: need one of {sorted(LANE_TARGETS)}")
+        while True:
+            name, source = _batch_source(step, design.hash, lanes)
+            self.path = _build(name, source, design.hash, directory)
+            lib = ctypes.CDLL(str(self.path))
+            if getattr(lib, f"{name}_supported")() or lanes == 2:
+                break
+            lanes = 2  # this CPU lacks the wider vectors: the SSE2 lanes every x86-64 CPU has
+        self.lanes = lanes
+        dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+        self._run = getattr(lib, f"{name}_runb")
+        self._run.restype = ctypes.c_int
+        self._run.argtypes = [ctypes.c_longlong, ctypes.c_longlong, dp, dp, dp, dp, dp, dp]
+        work = getattr(lib, f"{name}_work_b")
+        work.restype = ctypes.c_longlong
+        self._n_w = int(work())
+        self.size, self.n_ref, self.n_diag = step.size1_in(0), step.size1_in(1), step.size1_out(1)
+
+    def run(self, states0, R, D):
+        """Advance B runs for ``N = R.shape[1]`` samples.
+
+        Parameters
+        ----------
+        states0 : array_like
+            (B, size): each run's loop state.
+        R : array_like
+            Reference rows shared by the runs, shape (n+1, N).
+        D : array_like
+            (B, N): each run's disturbance samples.
+
+        Returns
+        -------
+        final : numpy.ndarray
+            (B, size): each run's state after the N samples.
+        diags : numpy.ndarray
+            (B, N, n_diag): each run's diagnostics per sample (``diag_layout``).
+
+        Raises
+        ------
+        ValueError
+            When the shapes do not fit the loop.
+
+        Examples
+        --------
+        >>> from ncskit.design import initial_loop_state, pendulum_design
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+        >>> loop = BatchedLoop(design, lanes=2)
+        >>> loop.run(initial_loop_state(design)[None], np.zeros((3, 4)), np.zeros((1, 4)))[1].shape
+        (1, 4, 14)
+        """
+        S0 = np.ascontiguousarray(np.asarray(states0, dtype=float))
+        R = np.asarray(R, dtype=float)
+        D = np.ascontiguousarray(np.asarray(D, dtype=float))
+        if S0.ndim != 2 or S0.shape[1] != self.size or R.ndim != 2 or R.shape[0] != self.n_ref \
+                or D.shape != (S0.shape[0], R.shape[1]):
+            raise ValueError(f"batched loop: states0 is {S0.shape} (need (B, {self.size})), R is {R.shape} "
+                             f"(need ({self.n_ref}, N)), D is {D.shape} (need (B, N))")
+        B, N = D.shape
+        final = np.empty((B, self.size))
+        diags = np.empty((B, N, self.n_diag))
+        w = np.empty(self._n_w)
+        if self._run(N, B, S0, np.ascontiguousarray(R.T), D, final, diags, w):
+            raise RuntimeError(f"{self.path}: the batched loop step failed")
+        return final, diags

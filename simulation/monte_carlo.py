@@ -1,14 +1,17 @@
-"""Monte Carlo over initial states and disturbances, through CasADi ``map`` with threads.
+"""Monte Carlo over initial states and disturbances: batches of runs in lockstep, as tasks of an ``Engine``.
 
 Each run r draws its plant initial state uniformly from the certified initial ball
 ``||x0 - x0_design|| <= scenario.initial_radius`` and its disturbance from the given profile
 (default: the bounded band-limited random multisine with ``|d| <= b_d``) with its own seed
 ``SeedSequence(seed).spawn(runs)[r]``, so the whole ensemble is reproducible from ``seed``.
 
-Work is done by ``loop_function(design, per_call).map(B, "thread", threads)`` (the compiled C loop of
-``simulation.compiled``; with ``backend="vm"`` the mapaccum ``rollout_function``): B runs advance
-``per_call`` samples (``chunk``, at most the horizon) per call, in parallel on ``threads`` native threads, with inputs and outputs in numpy
-arrays through CasADi's buffer interface. A tqdm bar counts runs. Memory stays bounded: per batch
+The runs are cut into tasks of ``batch`` runs, which an ``Engine`` evaluates (this process, forked
+local processes, or a Dask cluster: ``client=``). A task advances its runs ``per_call`` samples
+(``chunk``, at most the horizon) per call through ``simulation.compiled.BatchedLoop``, which steps
+``BATCH_LANES`` runs in lockstep per thread (with ``backend="vm"``: the mapaccum
+``rollout_function`` mapped with CasADi threads). Each run keeps its initial state and seed, and the
+batched loop computes every run exactly as the serial loop does, so the ensemble does not depend on
+the engine, the threads or the batch. A tqdm bar counts tasks. Memory stays bounded: per task
 the three certified error norms are computed at full resolution and kept only as their maximum
 over windows of ``stride`` samples (an envelope that never under-reports an error: a diverged,
 non-finite sample counts as inf).
@@ -27,6 +30,7 @@ from ncskit.design.closed_loop import initial_loop_state
 from ncskit.design.layout import diag_layout
 from ncskit.verification.certificate import ERROR_RADII
 
+from .engine import Engine
 from .networked import error_norms
 from .scenario import Disturbance, sample_initial_states
 from .validation import check_radius
@@ -115,19 +119,10 @@ class MonteCarloResult:
         return out
 
 
-def _run_function(design, per_call, backend):
-    from .compiled import loop_function, rollout_function
-
-    if backend == "compiled":
-        return loop_function(design, per_call, with_states=False)
-    if backend == "vm":
-        return rollout_function(design, per_call, with_states=False)
-    raise ValueError(f"backend = {backend!r}: must be 'compiled' or 'vm'")
-
-
 def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, disturbance: Disturbance | None = None,
                 x0_radius: float | None = None, threads: int = 2, batch: int = 50, chunk: int = 1000, stride: int = 10,
-                progress: bool = True, backend: str = "compiled", processes: int = 1) -> MonteCarloResult:
+                progress: bool = True, backend: str = "compiled", processes: int = 1, client=None,
+                engine: Engine | None = None) -> MonteCarloResult:
     """Simulate ``runs`` trajectories with random initial states and disturbances.
 
     Parameters
@@ -145,9 +140,11 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     x0_radius : float, optional
         Radius of the initial ball (default ``design.scenario.initial_radius``).
     threads : int
-        Native threads of CasADi's ``map(..., "thread", threads)``.
+        Threads per task: the compiled backend splits each batch of runs over this many threads
+        (each calling the batched C loop), the VM backend passes it to CasADi's
+        ``map(..., "thread", threads)``.
     batch : int
-        Runs per mapped call.
+        Runs per task (each task simulates them together, ``chunk`` samples per call).
     chunk : int
         Samples per call (a multiple of ``stride``).
     stride : int
@@ -155,16 +152,23 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     progress : bool
         tqdm bar on stderr.
     backend : {"compiled", "vm"}
-        Compiled C loop, or the mapaccum on CasADi's VM.
+        Batched compiled C loop (``BatchedLoop``), or the mapaccum on CasADi's VM.
     processes : int
-        Forked worker processes, each simulating a contiguous block of runs with its own thread map.
-        They also parallelise the numpy post-processing (envelopes, disturbance draws), which the
-        thread map leaves serial. Every run keeps its initial state and seed: the result is the same
-        for any number of processes and threads.
+        Forked local worker processes (``Engine(workers=processes)``), when neither ``client`` nor
+        ``engine`` is given. They also parallelise the numpy post-processing (envelopes,
+        disturbance draws).
+    client : distributed.Client, optional
+        Run the tasks on this Dask cluster (``Engine(client=client)``). Each worker rebuilds the
+        design from its TOML text and compiles or loads the loop library from its own cache.
+    engine : Engine, optional
+        Where the tasks run (overrides ``processes`` and ``client``).
 
     Returns
     -------
     MonteCarloResult
+        Every run keeps its initial state and seed, and the batched loop computes each run as the
+        serial loop does: the result is the same, run for run and bit for bit, for any engine,
+        ``threads``, ``processes`` and ``batch``.
 
     Examples
     --------
@@ -179,8 +183,15 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
         raise ValueError(f"chunk = {chunk} must be a multiple of stride = {stride}")
     if int(processes) != processes or processes < 1:
         raise ValueError(f"processes = {processes!r}: need an integer >= 1")
-    processes = int(processes)
-    runs = int(runs)
+    if int(batch) != batch or batch < 1:
+        raise ValueError(f"batch = {batch!r}: need an integer >= 1")
+    if int(threads) != threads or threads < 1:
+        raise ValueError(f"threads = {threads!r}: need an integer >= 1")
+    if backend not in ("compiled", "vm"):
+        raise ValueError(f"backend = {backend!r}: must be 'compiled' or 'vm'")
+    if engine is None:
+        engine = Engine(client=client) if client is not None else Engine(workers=int(processes))
+    runs, batch = int(runs), int(batch)
     h, T, n, m = design.timing.h, design.timing.T, design.n, design.timing.m
     t_final = design.scenario.t_final if t_final is None else float(t_final)
     t = design.timing.sample_times(t_final)
@@ -197,30 +208,28 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     R[:, :N] = design.reference.vector(t, n)
     xd = design.reference.vector(t - T, n)[:n].T  # (N, n)
     W = -(-N // stride)
-    job = _Job(design, N, per_call, total, stride, W, m, R, xd, disturbance, threads, batch, backend)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        procs = f"{processes} process" + ("es" if processes != 1 else "")
-        bar = tqdm(total=runs, desc=f"monte carlo ({threads} threads, {procs})", unit="run",
-                   file=sys.stderr)
+    job = _Job(design, N, per_call, total, stride, W, m, R, xd, disturbance, int(threads), backend)
+    if engine.client is None and (engine.workers > 1 and not engine.threads):
+        _loop_of(job)  # compile or load once here, so that forked workers inherit the loaded library
+    blocks = [(x0s[b0:b0 + batch], seeds[b0:b0 + batch]) for b0 in range(0, runs, batch)]
     start = time.perf_counter()
-    if processes == 1 or runs < 2:
-        env, diverged = _run_block(job, x0s, seeds, bar)
-    else:
-        env, diverged = _run_in_processes(job, x0s, seeds, processes, bar)
+    parts = engine.map(_run_block, blocks, shared=job, desc=f"monte carlo ({batch} runs per task)",
+                       progress=progress, unit="task")
     wall = time.perf_counter() - start
-    if bar is not None:
-        bar.close()
+    env = {name: np.concatenate([p[0][name] for p in parts]) for name in ERROR_RADII}
+    diverged = np.concatenate([p[1] for p in parts])
     return MonteCarloResult(design_hash=design.hash, t=np.arange(W) * stride * h, stride=stride, h=h, x0=x0s,
-                            seeds=seeds, envelopes=env, diverged=diverged, wall_time=wall, threads=threads,
+                            seeds=seeds, envelopes=env, diverged=diverged, wall_time=wall, threads=int(threads),
                             backend=backend, disturbance=disturbance.to_dict())
 
 
 @dataclass(frozen=True)
 class _Job:
-    """What every block of runs shares (built once in the parent; inherited by forked workers)."""
+    """What every block of runs shares (sent once per worker).
+
+    It pickles the design as its TOML text (a design holds CasADi callables that do not pickle);
+    a worker rebuilds it once per design hash.
+    """
 
     design: object
     N: int
@@ -233,111 +242,123 @@ class _Job:
     xd: np.ndarray
     disturbance: Disturbance
     threads: int
-    batch: int
     backend: str
 
+    def __getstate__(self):
+        state = {f: getattr(self, f) for f in self.__dataclass_fields__}
+        state["design"] = (self.design.hash, self.design.to_toml())
+        return state
 
-def _run_block(job: _Job, x0s: np.ndarray, seeds: np.ndarray, bar=None):
-    """Simulate the runs with initial states ``x0s`` and disturbance seeds ``seeds``: windowed envelopes, divergence."""
+    def __setstate__(self, state):
+        key, text = state["design"]
+        state = dict(state, design=_design_from_toml(key, text))
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+
+
+_DESIGNS: dict = {}
+
+
+def _design_from_toml(key: str, text: str):
+    """The design of a pickled job, built once per process and design hash."""
+    if key not in _DESIGNS:
+        from ncskit.design import Design
+
+        design = Design.from_toml(text, source="monte carlo task")
+        if design.hash != key:
+            raise RuntimeError(f"monte carlo task: the design rebuilt from TOML has hash {design.hash[:12]}, "
+                               f"not {key[:12]}")
+        _DESIGNS[key] = design
+    return _DESIGNS[key]
+
+
+_LOOPS: dict = {}
+
+
+def _loop_of(job: _Job):
+    """The batched compiled loop (compiled backend) or the loop Function (VM), once per process and design."""
+    key = (job.design.hash, job.backend, job.per_call)
+    if key not in _LOOPS:
+        if job.backend == "compiled":
+            from .compiled import BatchedLoop
+
+            _LOOPS[key] = BatchedLoop(job.design)
+        else:
+            from .compiled import rollout_function
+
+            _LOOPS[key] = rollout_function(job.design, job.per_call, with_states=False)
+    return _LOOPS[key]
+
+
+def _batched_advance(job: _Job, B: int):
+    """``advance(S, R, D) -> (S_next (B, size), G (B, per_call, n_diag))`` through the batched C loop.
+
+    With ``job.threads`` > 1 the runs are split into contiguous slices advanced on threads (the
+    ctypes call releases the GIL); each run's result does not depend on the split.
+    """
+    loop = _loop_of(job)
+    slices = [s for s in np.array_split(np.arange(B), min(job.threads, B)) if s.size]
+    if len(slices) == 1:
+        return loop.size, loop.run
+    from concurrent.futures import ThreadPoolExecutor
+
+    pool = ThreadPoolExecutor(max_workers=len(slices))
+
+    def advance(S, R, D):
+        parts = list(pool.map(lambda s: loop.run(S[s[0]:s[-1] + 1], R, D[s[0]:s[-1] + 1]), slices))
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+    return loop.size, advance
+
+
+def _mapped_advance(job: _Job, B: int):
+    """The same through ``rollout_function(...).map(B, "thread", threads)`` on CasADi's VM."""
+    base = _loop_of(job)
+    size, n_ref, n_diag, per_call = base.size1_in(0), base.size1_in(1), base.size1_out(1), job.per_call
+    par = base.map(B, "thread", job.threads)
+    S_sym = ca.MX.sym("state0", size, B)
+    R_sym = ca.MX.sym("R", n_ref, per_call)
+    D_sym = ca.MX.sym("D", 1, B * per_call)
+    # the reference (input 1) is the same for every run: passed once, repeated inside CasADi
+    mapped = ca.Function(f"mc_{B}", [S_sym, R_sym, D_sym], par(S_sym, ca.repmat(R_sym, 1, B), D_sym))
+
+    def advance(S, R, D):
+        S_next, G = mapped(S.T, R, D.reshape(1, -1))
+        return np.asarray(S_next).T.copy(), np.asarray(G).T.reshape(B, per_call, n_diag)
+
+    return size, advance
+
+
+def _run_block(job: _Job, block):
+    """Simulate the runs of ``block = (x0s, seeds)``: their windowed envelopes and divergence flags."""
+    x0s, seeds = block
     design, N, per_call, total, stride, W, m = job.design, job.N, job.per_call, job.total, job.stride, job.W, job.m
-    R, xd, disturbance, threads, batch = job.R, job.xd, job.disturbance, job.threads, job.batch
+    R, xd, disturbance = job.R, job.xd, job.disturbance
     n = design.n
     t = design.timing.sample_times(N * design.timing.h)
     lay = diag_layout(n)
     # the diagnostics' x, xi_hat and x_p, gathered in one copy per chunk
     fields = np.concatenate([np.arange(lay.size)[lay.slice(name)] for name in ("x", "xi_hat", "x_p")])
-    runs = len(seeds)
-    env = {name: np.full((runs, W), np.nan) for name in ERROR_RADII}
-    diverged = np.zeros(runs, dtype=bool)
-    base = _run_function(design, per_call, job.backend)
-    size, n_ref, n_diag = base.size1_in(0), base.size1_in(1), base.size1_out(1)
-    mapped = {}
-    for b0 in range(0, runs, batch):
-        B = min(batch, runs - b0)
-        if B not in mapped:
-            # the reference (input 1) is the same for every run: passed once, repeated inside CasADi
-            par = base.map(B, "thread", threads)
-            S_sym = ca.MX.sym("state0", size, B)
-            R_sym = ca.MX.sym("R", n_ref, per_call)
-            D_sym = ca.MX.sym("D", 1, B * per_call)
-            mapped[B] = ca.Function(f"mc_{B}", [S_sym, R_sym, D_sym], par(S_sym, ca.repmat(R_sym, 1, B), D_sym))
-        # CasADi's buffer interface: inputs and outputs live in these numpy arrays (column-major,
-        # run j's columns side by side), so no conversion to and from DM per call
-        buf, evaluate = mapped[B].buffer()
-        S_in = np.concatenate([initial_loop_state(design, x0s[b0 + j]) for j in range(B)])
-        S_out = np.empty(size * B)
-        R_in = np.empty(n_ref * per_call)
-        D_in = np.empty(per_call * B)
-        G_out = np.empty(n_diag * per_call * B)
-        buf.set_arg(0, memoryview(S_in))
-        buf.set_arg(1, memoryview(R_in))
-        buf.set_arg(2, memoryview(D_in))
-        buf.set_res(0, memoryview(S_out))
-        buf.set_res(1, memoryview(G_out))
-        D = np.zeros((B, total))
-        for j in range(B):
-            D[j, :N] = disturbance.samples(t, int(seeds[b0 + j]))
-        XX = np.empty((B, total, 3 * n))
-        G = G_out.reshape(B, per_call, n_diag)
-        for k in range(0, total, per_call):
-            R_in[:] = R[:, k:k + per_call].T.ravel()
-            D_in[:] = D[:, k:k + per_call].ravel()
-            evaluate()
-            if buf.ret():
-                raise RuntimeError(f"monte_carlo: the loop evaluation failed (status {buf.ret()})")
-            XX[:, k:k + per_call] = G[:, :, fields]
-            S_in[:] = S_out
-            if bar is not None:
-                bar.update(B * per_call / total)
-        X, XI, XP = XX[:, :N, :n], XX[:, :N, n:2 * n], XX[:, :N, 2 * n:]
-        bad = ~np.all(np.isfinite(X), axis=(1, 2))
-        diverged[b0:b0 + B] = bad
-        # NaN where an error is undefined, inf where the run diverged (error_norms)
-        obs = np.full((B, N), np.nan)
-        obs[:, m:] = error_norms(X[:, : N - m] - XI[:, m:])
-        pred = np.full((B, N), np.nan)
-        pred[:, : N - m] = error_norms(X[:, m:] - XP[:, : N - m])
-        track = error_norms(X - xd[None])
-        for name, e in (("observer", obs), ("prediction", pred), ("tracking", track)):
-            env[name][b0:b0 + B] = _window_max(e, stride, W)
-    return env, diverged
-
-
-_FORKED: dict = {}
-
-
-def _block_worker(index: int):
-    job, blocks = _FORKED["job"], _FORKED["blocks"]
-    x0s, seeds = blocks[index]
-    return index, _run_block(job, x0s, seeds)
-
-
-def _run_in_processes(job: _Job, x0s, seeds, processes: int, bar=None):
-    """The same blocks in ``processes`` forked workers (each with its own thread map).
-
-    Each run keeps its own initial state and seed, so the result equals the serial one run for run.
-    """
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    # compile or load once in the parent, so that the workers find the library in the cache
-    _run_function(job.design, job.per_call, job.backend)
-    parts = np.array_split(np.arange(len(seeds)), min(processes, len(seeds)))
-    _FORKED["job"] = job
-    _FORKED["blocks"] = [(x0s[p], seeds[p]) for p in parts]
-    env = {name: np.full((len(seeds), job.W), np.nan) for name in ERROR_RADII}
-    diverged = np.zeros(len(seeds), dtype=bool)
-    try:
-        with ProcessPoolExecutor(max_workers=len(parts), mp_context=mp.get_context("fork")) as pool:
-            for index, (e, dv) in pool.map(_block_worker, range(len(parts))):
-                rows = parts[index]
-                for name in ERROR_RADII:
-                    env[name][rows] = e[name]
-                diverged[rows] = dv
-                if bar is not None:
-                    bar.update(len(rows))
-    finally:
-        _FORKED.clear()
+    B = len(seeds)
+    size, advance = (_batched_advance if job.backend == "compiled" else _mapped_advance)(job, B)
+    S = np.stack([initial_loop_state(design, x0s[j]) for j in range(B)])
+    D = np.zeros((B, total))
+    for j in range(B):
+        D[j, :N] = disturbance.samples(t, int(seeds[j]))
+    XX = np.empty((B, total, 3 * n))
+    for k in range(0, total, per_call):
+        S, G = advance(S, R[:, k:k + per_call], D[:, k:k + per_call])
+        XX[:, k:k + per_call] = G[:, :, fields]
+    X, XI, XP = XX[:, :N, :n], XX[:, :N, n:2 * n], XX[:, :N, 2 * n:]
+    diverged = ~np.all(np.isfinite(X), axis=(1, 2))
+    # NaN where an error is undefined, inf where the run diverged (error_norms)
+    obs = np.full((B, N), np.nan)
+    obs[:, m:] = error_norms(X[:, : N - m] - XI[:, m:])
+    pred = np.full((B, N), np.nan)
+    pred[:, : N - m] = error_norms(X[:, m:] - XP[:, : N - m])
+    track = error_norms(X - xd[None])
+    env = {name: _window_max(e, stride, W) for name, e in (("observer", obs), ("prediction", pred),
+                                                            ("tracking", track))}
     return env, diverged
 
 

@@ -365,7 +365,7 @@ class SimulationReport:
 
 def simulation_report(design, scenario: Scenario | None = None, *, certificate=None, backend: str = "auto",
                       crosscheck: bool = False, mc_runs: int = 0, threads: int = 2, processes: int = 1,
-                      progress: bool = True) -> SimulationReport:
+                      progress: bool = True, client=None) -> SimulationReport:
     """Simulate ``design`` on ``scenario`` with every baseline, validate a certificate, and optionally cross-check
     with CVODES and run a Monte Carlo.
 
@@ -383,9 +383,11 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
     mc_runs : int
         Monte Carlo runs (0: none), from the scenario's seed over its horizon.
     threads, processes : int
-        Monte Carlo threads (CasADi ``map``) and worker processes.
+        Monte Carlo threads and worker processes.
     progress : bool
         tqdm bars on stderr.
+    client : distributed.Client, optional
+        Run the Monte Carlo on this Dask cluster (``processes`` is then unused).
 
     Returns
     -------
@@ -418,7 +420,7 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
 
         mc = monte_carlo(design, int(mc_runs), t_final=scenario.t_final, seed=scenario.seed, threads=threads,
                          backend="compiled" if backend == "auto" else backend, processes=processes,
-                         progress=progress)
+                         progress=progress, client=client)
     return SimulationReport(design=design, scenario=scenario, step=step, baselines=base, crosscheck=cc,
                             monte_carlo=mc)
 

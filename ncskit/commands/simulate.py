@@ -9,7 +9,7 @@ def run(args) -> int:
     ----------
     args : argparse.Namespace
         ``design``, ``scenario``, ``seed``, ``t_final``, ``mc``, ``threads``, ``processes``, ``certificate``,
-        ``backend``, ``crosscheck``, ``out``, ``force``.
+        ``backend``, ``crosscheck``, ``out``, ``force`` and optionally ``scheduler`` (a Dask address).
 
     Returns
     -------
@@ -45,15 +45,35 @@ def run(args) -> int:
         certificate = Certificate.from_json(path.read_text(), design=design)
     scenario = named_scenario(design, args.scenario, args.t_final, args.seed)
     scenario.check(design)
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler and not args.mc:
+        raise ValueError(f"--scheduler {scheduler}: only the Monte Carlo runs on a cluster; add --mc N")
     out = OutputDir(args.out, overwrite=args.force)
     print(simulation_heading(design, scenario))
-    report = simulation_report(design, scenario, certificate=certificate, backend=args.backend,
-                               crosscheck=args.crosscheck, mc_runs=args.mc or 0, threads=args.threads,
-                               processes=args.processes)
+    client = _client(scheduler) if scheduler else None
+    try:
+        report = simulation_report(design, scenario, certificate=certificate, backend=args.backend,
+                                   crosscheck=args.crosscheck, mc_runs=args.mc or 0, threads=args.threads,
+                                   processes=args.processes, client=client)
+    finally:
+        if client is not None:
+            client.close()
     print("\n".join(report.lines()))
     written = report.write(out)
     print("\nwrote: " + ", ".join(str(p) for p in written))
     return 0
+
+
+def _client(address: str):
+    """A Dask client connected to the scheduler at ``address`` (one-line errors when it cannot be)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError(f"--scheduler {address}: needs Dask's distributed (pip install 'ncskit[dask]')") from None
+    try:
+        return Client(address, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ValueError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc})") from None
 
 
 def register(sub) -> None:
@@ -85,6 +105,8 @@ def register(sub) -> None:
                         "band-limited random disturbances, seeded)")
     p.add_argument("--threads", type=int, default=2, help="Monte Carlo threads (CasADi map, default 2)")
     p.add_argument("--processes", type=int, default=1, help="Monte Carlo worker processes (forked, default 1)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the Monte Carlo on the Dask cluster of this scheduler (tcp://host:8786)")
     p.add_argument("--certificate", default=None, help="certificate JSON (default: certify the design)")
     p.add_argument("--backend", default="auto", choices=("auto", "vm", "compiled"),
                    help="auto: CasADi VM for single runs, compiled C for the Monte Carlo")
