@@ -16,8 +16,9 @@
     uncompensated loop diverges (tests/design/test_benchmark.py), so the peer uses lambda = k = 5, where it tracks within
     0.02. It is the lighter workload (no observer, no 2T rollout); see bench/RESULTS.md.
 
-Then a Monte Carlo of ``--mc`` runs (default 1000) of the 20 s benchmark with CasADi map on 2
-threads (in 2 forked processes by default). Timings are the best of several runs (package 15,
+Then the batched loop's per-core throughput against the serial loop (timed alternately, every run
+checked bit for bit) and a Monte Carlo of ``--mc`` runs (default 1000) of the 20 s benchmark through
+the batched loop (2 forked processes by default; best of ``--mc-repeats``). Timings are the best of several runs (package 15,
 spread over the numpy loop's 2; the peer's loop in the package 3; JiTCDDE once, after its
 compile), so that a busy moment on the shared machine does not enter a ratio. Prints one
 line per figure and ``--record`` appends the section to bench/RESULTS.md.
@@ -36,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ncskit.design import pendulum_design, rk4  # rk4: plain arithmetic, so it steps numpy arrays too
+from ncskit.simulation.compiled import BATCH_LANES
 from ncskit.simulation.networked import simulate
 
 
@@ -261,6 +263,48 @@ def compiled_mapaccum(design, t_final: float):
     return comp, best
 
 
+def batched_throughput(design, t_final: float, runs: int = 16, repeats: int = 5) -> str:
+    """Per-core throughput of the batched loop against the serial one, timed alternately in this run.
+
+    The same ``runs`` runs (own initial states and disturbances, shared reference) over ``t_final``:
+    serially through ``CompiledLoop.run`` (the unbatched loop), then through ``BatchedLoop.run``
+    (``BATCH_LANES`` runs in lockstep), one thread each, ``repeats`` times alternately; best of each.
+    Checks that every run is the same bit for bit.
+    """
+    from ncskit.design.closed_loop import initial_loop_state
+    from ncskit.simulation.compiled import BatchedLoop, compiled_loop
+
+    t = design.timing.sample_times(t_final)
+    R = design.reference.vector(t, design.n)
+    rng = np.random.default_rng(0)
+    S0 = np.stack([initial_loop_state(design, design.x0 + 0.01 * rng.standard_normal(design.n))
+                   for _ in range(runs)])
+    D = design.plant.b_d * (2 * rng.random((runs, t.size)) - 1)
+    serial, batched = compiled_loop(design), BatchedLoop(design)
+    # wall time and this process's CPU time: on a shared machine the CPU time leaves out the time slices
+    # other jobs took, so its ratio is the per-core figure
+    clocks = (time.perf_counter, time.process_time)
+    t_serial, t_batched = [[], []], [[], []]
+    for _ in range(repeats):
+        start = [c() for c in clocks]
+        ref = [serial.run(S0[j], R, D[j]) for j in range(runs)]
+        for i, c in enumerate(clocks):
+            t_serial[i].append(c() - start[i])
+        start = [c() for c in clocks]
+        final, diags = batched.run(S0, R, D)
+        for i, c in enumerate(clocks):
+            t_batched[i].append(c() - start[i])
+    same = all(np.array_equal(final[j], ref[j][0][:, 0]) and np.array_equal(diags[j], ref[j][1].T)
+               for j in range(runs))
+    samples = runs * t.size
+    us = [(min(s) / samples * 1e6, min(b) / samples * 1e6) for s, b in zip(t_serial, t_batched)]
+    ratio = us[1][0] / us[1][1]
+    return (f"batched loop ({batched.lanes} lanes, {runs} runs x {t_final:g} s, one thread, best of {repeats} "
+            f"alternated): CPU time {us[1][1]:.3f} us per sample against {us[1][0]:.3f} us serial: {ratio:.2f}x per "
+            f"core (target >= 2.5x: {'met' if ratio >= 2.5 else 'MISSED'}); wall {us[0][1]:.3f} against "
+            f"{us[0][0]:.3f} us ({us[0][0] / us[0][1]:.2f}x); every run bit-identical: {same}")
+
+
 def _machine() -> str:
     try:
         lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
@@ -283,6 +327,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mc", type=int, default=1000, help="Monte Carlo runs (0 skips)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--processes", type=int, default=2, help="Monte Carlo worker processes (forked)")
+    ap.add_argument("--mc-repeats", type=int, default=2, help="Monte Carlo timings (the best is reported)")
+    ap.add_argument("--mc-only", action="store_true", help="only the batched loop and the Monte Carlo lines")
     ap.add_argument("--record", action="store_true", help="append the figures to bench/RESULTS.md")
     args = ap.parse_args(argv)
     design = pendulum_design()
@@ -295,71 +341,83 @@ def main(argv=None) -> int:
         lines.append(msg)
 
     print(lines[0], flush=True)
-    t0 = time.perf_counter()
-    simulate(design, 0.1, backend="compiled")  # compiles (or loads) the library for this design
-    say(f"compiled backend: compile-or-load {time.perf_counter() - t0:.2f} s (gcc, cached by design hash)")
-    # the package is timed 5 times before, between and after the two numpy runs, so that its best
-    # time and the numpy loop's come from the same stretch of the (shared) machine's time
-    pkg_runs = []
-
-    def time_package():
-        pkg_runs.extend(simulate(design, tf, backend="compiled").wall_time for _ in range(5))
-
-    time_package()
-    vm = simulate(design, tf).wall_time
-    ref = simulate(design, min(args.numpy_seconds, tf))
-    np_runs = []
-    for _ in range(2):
+    if not args.mc_only:
         t0 = time.perf_counter()
-        X, U = numpy_loop(design, min(args.numpy_seconds, tf))
-        np_runs.append((time.perf_counter() - t0) * tf / min(args.numpy_seconds, tf))
+        simulate(design, 0.1, backend="compiled")  # compiles (or loads) the library for this design
+        say(f"compiled backend: compile-or-load {time.perf_counter() - t0:.2f} s (gcc, cached by design hash)")
+        # the package is timed 5 times before, between and after the two numpy runs, so that its best
+        # time and the numpy loop's come from the same stretch of the (shared) machine's time
+        pkg_runs = []
+
+        def time_package():
+            pkg_runs.extend(simulate(design, tf, backend="compiled").wall_time for _ in range(5))
+
         time_package()
-    pkg = min(pkg_runs)
-    np_time = min(np_runs)
-    say(f"(a) package, compiled loop (CasADi-generated step, C driver): {pkg:.4f} s (best of {len(pkg_runs)} "
-        f"taken before, between and after the numpy runs; worst {max(pkg_runs):.4f} s), "
-        f"{pkg / (tf / design.timing.h) * 1e6:.2f} us per sample")
-    say(f"    package, mapaccum on CasADi's VM: {vm:.3f} s")
-    acc_comp, acc_run = compiled_mapaccum(design, tf)
-    say(f"(a') the same loop_step as a compiled CasADi mapaccum (2000-sample chunks, the backend before the C "
-        f"driver): {acc_run:.4f} s (best of 3; compile-or-load {acc_comp:.1f} s)")
-    diff = float(np.max(np.abs(X - ref.x)))
-    scaled = "" if args.numpy_seconds >= tf else f" (measured over {args.numpy_seconds:g} s, scaled)"
-    say(f"(b) numpy loop: {np_time:.2f} s (best of 2: {', '.join(f'{v:.2f}' for v in np_runs)}){scaled}; "
-        f"max |x_numpy - x_package| = {diff:.2e} (same equations)")
-    try:
-        comp, run, Xj = jitcdde_peer(design, tf, design.timing.h)
-        say(f"(c) JiTCDDE peer (delayed-state feedback DDE, atol=rtol=1e-8, output every 1 ms): {run:.3f} s "
-            f"(+ {comp:.1f} s C compile); final |x1| = {abs(Xj[-1, 0]):.3g}")
-    except ImportError as exc:
-        run = float("nan")
-        say(f"(c) JiTCDDE not installed ({exc}); pip install 'ncskit[bench]'")
-    pcomp, prun, Xp = package_peer_loop(design, tf)
-    prun = min([prun] + [package_peer_loop(design, tf)[1] for _ in range(2)])
-    say(f"(c') the peer's loop in the package machinery (shift registers, ZOH, RK4 h, compiled loop): "
-        f"{prun:.4f} s (best of 3; compile-or-load {pcomp:.1f} s); final |x1| = {abs(Xp[-1, 0]):.3g}")
-    say(f"ratios: numpy / package = {np_time / pkg:.1f}x (target >= 200x: {'met' if np_time / pkg >= 200 else 'MISSED'}); "
-        f"JiTCDDE / package = {run / pkg:.2f}x (target > 1: {'met' if run / pkg > 1 else 'MISSED'}); "
-        f"VM / compiled = {vm / pkg:.1f}x; same loop: JiTCDDE / package = {run / prun:.1f}x; "
-        f"numpy / compiled mapaccum = {np_time / acc_run:.1f}x")
+        vm = simulate(design, tf).wall_time
+        ref = simulate(design, min(args.numpy_seconds, tf))
+        np_runs = []
+        for _ in range(2):
+            t0 = time.perf_counter()
+            X, U = numpy_loop(design, min(args.numpy_seconds, tf))
+            np_runs.append((time.perf_counter() - t0) * tf / min(args.numpy_seconds, tf))
+            time_package()
+        pkg = min(pkg_runs)
+        np_time = min(np_runs)
+        say(f"(a) package, compiled loop (CasADi-generated step, C driver): {pkg:.4f} s (best of {len(pkg_runs)} "
+            f"taken before, between and after the numpy runs; worst {max(pkg_runs):.4f} s), "
+            f"{pkg / (tf / design.timing.h) * 1e6:.2f} us per sample")
+        say(f"    package, mapaccum on CasADi's VM: {vm:.3f} s")
+        acc_comp, acc_run = compiled_mapaccum(design, tf)
+        say(f"(a') the same loop_step as a compiled CasADi mapaccum (2000-sample chunks, the backend before the C "
+            f"driver): {acc_run:.4f} s (best of 3; compile-or-load {acc_comp:.1f} s)")
+        diff = float(np.max(np.abs(X - ref.x)))
+        scaled = "" if args.numpy_seconds >= tf else f" (measured over {args.numpy_seconds:g} s, scaled)"
+        say(f"(b) numpy loop: {np_time:.2f} s (best of 2: {', '.join(f'{v:.2f}' for v in np_runs)}){scaled}; "
+            f"max |x_numpy - x_package| = {diff:.2e} (same equations)")
+        try:
+            comp, run, Xj = jitcdde_peer(design, tf, design.timing.h)
+            say(f"(c) JiTCDDE peer (delayed-state feedback DDE, atol=rtol=1e-8, output every 1 ms): {run:.3f} s "
+                f"(+ {comp:.1f} s C compile); final |x1| = {abs(Xj[-1, 0]):.3g}")
+        except ImportError as exc:
+            run = float("nan")
+            say(f"(c) JiTCDDE not installed ({exc}); pip install 'ncskit[bench]'")
+        pcomp, prun, Xp = package_peer_loop(design, tf)
+        prun = min([prun] + [package_peer_loop(design, tf)[1] for _ in range(2)])
+        say(f"(c') the peer's loop in the package machinery (shift registers, ZOH, RK4 h, compiled loop): "
+            f"{prun:.4f} s (best of 3; compile-or-load {pcomp:.1f} s); final |x1| = {abs(Xp[-1, 0]):.3g}")
+        say(f"ratios: numpy / package = {np_time / pkg:.1f}x (target >= 200x: {'met' if np_time / pkg >= 200 else 'MISSED'}); "
+            f"JiTCDDE / package = {run / pkg:.2f}x (target > 1: {'met' if run / pkg > 1 else 'MISSED'}); "
+            f"VM / compiled = {vm / pkg:.1f}x; same loop: JiTCDDE / package = {run / prun:.1f}x; "
+            f"numpy / compiled mapaccum = {np_time / acc_run:.1f}x")
     if args.mc:
+        say(batched_throughput(design, tf))
         from ncskit.simulation.monte_carlo import monte_carlo
 
         monte_carlo(design, 2, t_final=tf, threads=args.threads, progress=False)  # compile/load outside the timing
-        mc = monte_carlo(design, args.mc, t_final=tf, threads=args.threads, processes=args.processes)
-        per_1000 = mc.wall_time / mc.runs * 1000
-        proj = "" if mc.runs == 1000 else f", i.e. {per_1000:.0f} s projected for 1000 runs"
-        say(f"Monte Carlo: {mc.runs} runs x {tf:g} s in {mc.wall_time:.1f} s on {args.threads} threads x {args.processes} processes "
-            f"({mc.wall_time / mc.runs * 1e3:.0f} ms per run{proj}, {int(mc.diverged.sum())} diverged; "
-            f"target 1000 runs < 30 s: {'met' if per_1000 < 30 else 'MISSED'})")
+        walls = []
+        for _ in range(args.mc_repeats):
+            mc = monte_carlo(design, args.mc, t_final=tf, threads=args.threads, processes=args.processes)
+            walls.append(mc.wall_time)
+        wall = min(walls)
+        per_1000 = wall / mc.runs * 1000
+        proj = "" if mc.runs == 1000 else f", i.e. {per_1000:.1f} s projected for 1000 runs"
+        say(f"Monte Carlo (batched loop, {BATCH_LANES} lanes): {mc.runs} runs x {tf:g} s in {wall:.1f} s on "
+            f"{args.threads} threads x {args.processes} processes (best of {len(walls)}: "
+            f"{', '.join(f'{w:.1f}' for w in walls)} s; {wall / mc.runs * 1e3:.1f} ms per run{proj}, "
+            f"{int(mc.diverged.sum())} diverged; target 1000 runs <= 6 s: {'met' if per_1000 <= 6 else 'MISSED'})")
     if args.record:
-        path = Path(__file__).with_name("RESULTS.md")
-        stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-        block = "\n".join(["", f"### bench/speed.py run, {stamp}", "", "```", *lines, "```", ""])
-        with path.open("a") as fh:
-            fh.write(block)
-        print(f"appended to {path}")
+        record_results("bench/speed.py", lines)
     return 0
+
+
+def record_results(script: str, lines: list) -> None:
+    """Append ``lines`` to bench/RESULTS.md as a section headed by ``script`` and the time."""
+    path = Path(__file__).with_name("RESULTS.md")
+    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    block = "\n".join(["", f"### {script} run, {stamp}", "", "```", *lines, "```", ""])
+    with path.open("a") as fh:
+        fh.write(block)
+    print(f"appended to {path}")
 
 
 if __name__ == "__main__":
