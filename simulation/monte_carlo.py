@@ -282,12 +282,31 @@ def _loop_of(job: _Job):
         if job.backend == "compiled":
             from .compiled import BatchedLoop
 
-            _LOOPS[key] = BatchedLoop(job.design)
+            try:
+                _LOOPS[key] = BatchedLoop(job.design)
+            except ValueError as exc:
+                if "lane_step_source" not in str(exc):
+                    raise
+                _LOOPS[key] = _SerialLoops(job.design)  # a step without a lane-wise form: one run at a time
         else:
             from .compiled import rollout_function
 
             _LOOPS[key] = rollout_function(job.design, job.per_call, with_states=False)
     return _LOOPS[key]
+
+
+class _SerialLoops:
+    """``BatchedLoop.run`` for a step that has no lane-wise form: the serial compiled loop, run after run."""
+
+    def __init__(self, design):
+        from .compiled import compiled_loop
+
+        self.loop = compiled_loop(design)
+        self.size = self.loop.size
+
+    def run(self, states0, R, D):
+        parts = [self.loop.run(s, R, d) for s, d in zip(states0, D)]
+        return np.stack([p[0][:, 0] for p in parts]), np.stack([p[1].T for p in parts])
 
 
 def _batched_advance(job: _Job, B: int):

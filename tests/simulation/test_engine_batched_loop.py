@@ -48,3 +48,22 @@ def test_lane_code_refuses_what_it_cannot_batch():
     ok = generate_c(ca.Function("ncs_test_ok", [x], [ca.fmin(ca.exp(x), 2 * x) / 3]))["ncs_test_ok.c"]
     code = lane_step_source(ok, "f", 4)
     assert "ncs_exp(" in code and "ncs_casadi_fmin(" in code and '#pragma GCC target("avx2")' in code
+
+
+def test_monte_carlo_of_a_step_without_lane_form_runs_serially(design, monkeypatch):
+    """A step the lane rewrite refuses still simulates: the serial compiled loop run after run, the same bits."""
+    import ncskit.simulation.compiled as compiled
+    import ncskit.simulation.monte_carlo as mc_module
+
+    kw = dict(t_final=0.2, seed=3, chunk=100, progress=False, threads=1)
+    batched = mc_module.monte_carlo(design, 3, **kw)
+
+    def refuse(source, name, lanes):
+        raise ValueError("lane_step_source: refused for the test")
+
+    monkeypatch.setattr(compiled, "lane_step_source", refuse)
+    monkeypatch.setattr(mc_module, "_LOOPS", {})
+    serial = mc_module.monte_carlo(design, 3, **kw)
+    assert isinstance(next(iter(mc_module._LOOPS.values())), mc_module._SerialLoops)
+    for name in batched.envelopes:
+        assert np.array_equal(batched.envelopes[name], serial.envelopes[name], equal_nan=True), name
