@@ -319,15 +319,31 @@ def _batched_advance(job: _Job, B: int):
     slices = [s for s in np.array_split(np.arange(B), min(job.threads, B)) if s.size]
     if len(slices) == 1:
         return loop.size, loop.run
-    from concurrent.futures import ThreadPoolExecutor
-
-    pool = ThreadPoolExecutor(max_workers=len(slices))
+    pool = _thread_pool(len(slices))
 
     def advance(S, R, D):
         parts = list(pool.map(lambda s: loop.run(S[s[0]:s[-1] + 1], R, D[s[0]:s[-1] + 1]), slices))
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
     return loop.size, advance
+
+
+_POOLS: dict = {}
+
+
+def _thread_pool(threads: int):
+    """One pool of ``threads`` threads per process, reused by every task.
+
+    Keyed by process id too: a forked worker inherits the parent's pools but not their threads.
+    """
+    import os
+
+    key = (os.getpid(), threads)
+    if key not in _POOLS:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOLS[key] = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="ncskit-mc")
+    return _POOLS[key]
 
 
 def _mapped_advance(job: _Job, B: int):

@@ -98,3 +98,12 @@ def test_simulate_command_runs_its_monte_carlo_on_a_scheduler(client, tmp_path, 
     local = monte_carlo(design, 3, t_final=0.5, seed=seed, progress=False)
     data = np.load(out / "trajectories.npz")
     assert np.array_equal(data["mc/tracking"], local.envelopes["tracking"], equal_nan=True)
+
+
+def test_forked_workers_after_threads_in_the_parent(design):
+    """The parent's thread pool (threads=2) is not reused by forked workers, which would wait on threads they lack."""
+    kw = dict(t_final=0.2, chunk=100, threads=2, batch=2, progress=False)
+    a = monte_carlo(design, 4, **kw)
+    b = monte_carlo(design, 4, processes=2, **kw)
+    for name in a.envelopes:
+        assert np.array_equal(a.envelopes[name], b.envelopes[name], equal_nan=True), name
