@@ -138,12 +138,12 @@ def test_nmpc_tracks_the_nominal_plant(bench):
 
 
 def test_every_case_runs_at_its_own_delay_whatever_the_design_file_was_written_for():
-    written = load_design(DESIGN_FILE).with_(timing={"T": 0.02}, predictor={"blocks": 2})  # 20 samples a block
+    written = load_design(DESIGN_FILE).with_(timing={"T": 0.02}, predictor={"block": 20})  # 20 samples a block
     bench = peers.bench_design(written, 2.0)
     for case in peers.CASES:
         d = peers.case_design(bench, case)
         assert d.timing.T == pytest.approx(case.T, abs=1e-15)
-        assert 2 * d.timing.m // d.predictor.blocks == 20
+        assert d.predictor.block == 20 and d.timing.M % d.predictor.block == 0
         assert {k: d.plant.params[k] for k in case.params} == case.params
     assert peers.with_delay(bench, 0.02) is bench
     with pytest.raises(ValueError, match="T = 0.0005"):
