@@ -200,8 +200,8 @@ class DesignSize:
     ----------
     n : int
         Plant order.
-    m : int
-        One-way delay in samples, T / h.
+    M : int
+        Prediction horizon in samples, (T_sc + T_ca) / h.
     basis : int
         RBF functions l (product of ``basis.points``).
     weights : int
@@ -213,7 +213,7 @@ class DesignSize:
 
     Examples
     --------
-    >>> DesignSize(2, 50, 35, 70, 344, 8000.0).state
+    >>> DesignSize(2, 100, 35, 70, 344, 8000.0).state
     344
     """
 

@@ -865,7 +865,7 @@ class BatchedLoop:
     Examples
     --------
     >>> from ncskit.design import initial_loop_state, pendulum_design
-    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+    >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
     >>> S0 = np.stack([initial_loop_state(design)] * 3)
     >>> final, diags = BatchedLoop(design, lanes=2).run(S0, np.zeros((3, 5)), np.zeros((3, 5)))
     >>> final.shape, diags.shape[:2]
@@ -920,7 +920,7 @@ class BatchedLoop:
         Examples
         --------
         >>> from ncskit.design import initial_loop_state, pendulum_design
-        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"blocks": 4})
+        >>> design = pendulum_design().with_(timing={"T": 0.002}, predictor={"block": 1})
         >>> loop = BatchedLoop(design, lanes=2)
         >>> loop.run(initial_loop_state(design)[None], np.zeros((3, 4)), np.zeros((1, 4)))[1].shape
         (1, 4, 14)

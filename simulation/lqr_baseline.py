@@ -263,5 +263,5 @@ def simulate_lqr_smith(design, scenario: Scenario | None = None, Q=TUNED_Q) -> T
     G = np.hstack(diags).T
     return Trajectory(design_hash=design.hash, kind=LQR_KIND, t=t, x=G[:, 0:2], xi_hat=G[:, 2:4], x_p=G[:, 4:6],
                       u=G[:, 6], u_applied=G[:, 7], y_m=G[:, 8], y_tilde=G[:, 9], W_norm=np.full(N, np.nan),
-                      x_delayed_ref=scenario.reference.vector(t - T, 2)[:2].T, disturbance=D[0], m=m,
+                      x_delayed_ref=scenario.reference.vector(t - T, 2)[:2].T, disturbance=D[0], m_sc=m, m_ca=m,
                       wall_time=wall)

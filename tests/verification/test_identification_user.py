@@ -31,7 +31,7 @@ def design(n: int) -> Design:
         "basis": {"lo": lo, "hi": hi, "points": [3] * n, "widths": [0.7] + [1.4] * (n - 1)},
         "observer": {"filter_roots": [-20.0 - 5 * i for i in range(n - 1)], "alpha0": 40.0},
         "adaptation": {"learn": "f_only", "g_c": 1.1, "gamma": 1e3, "sigma": 1e-3, "projection": "box", "rho": 50.0},
-        "predictor": {"kind": "rollout", "blocks": 5},
+        "predictor": {"kind": "rollout", "block": 4},
         "controller": {"lam": [4.0] * (n - 1), "k": 4.0, "g_lo": 0.5},
         "reference": {"amplitude": 0.3, "omega": 1.0},
     })
