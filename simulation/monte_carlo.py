@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ncskit.design.budget import check_monte_carlo
 from ncskit.design.closed_loop import initial_loop_state
 from ncskit.design.layout import diag_layout
 from ncskit.verification.certificate import ERROR_RADII
@@ -194,6 +195,8 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     runs, batch = int(runs), int(batch)
     h, T, n, m = design.timing.h, design.timing.T, design.n, design.timing.m
     t_final = design.scenario.t_final if t_final is None else float(t_final)
+    # refuse a campaign that does not fit the memory and time budget before anything is allocated
+    check_monte_carlo(design, runs, t_final, int(threads) * int(processes))
     t = design.timing.sample_times(t_final)
     N = t.size
     disturbance = Disturbance("random", design.plant.b_d, 5.0) if disturbance is None else disturbance
