@@ -14,7 +14,7 @@ __all__ = ["Plant", "Box", "require_params"]
 SXFun = Callable[[ca.SX], ca.SX]
 
 
-def require_params(params: dict, positive=(), nonneg=()) -> dict:
+def require_params(params: dict, positive=(), nonneg=(), why: str = "a physical length, mass or gain") -> dict:
     """``params`` when the named physical parameters have their signs; ``ValueError`` naming the first that has not.
 
     A plant builder calls it first, so that a length of 0 or a negative mass is refused by name instead of
@@ -26,6 +26,8 @@ def require_params(params: dict, positive=(), nonneg=()) -> dict:
         The plant's parameters (name -> number).
     positive, nonneg : sequence of str
         Names that must be > 0, and >= 0.
+    why : str
+        The reason the message gives.
 
     Returns
     -------
@@ -43,8 +45,7 @@ def require_params(params: dict, positive=(), nonneg=()) -> dict:
         for name in names:
             value = require_finite(f"plant.params.{name}", params[name])
             if not ok(float(value)):
-                raise ValueError(f"plant.params.{name} = {params[name]!r}: must be {need} (a physical length, mass "
-                                 "or gain)")
+                raise ValueError(f"plant.params.{name} = {params[name]!r}: must be {need} ({why})")
     return params
 
 

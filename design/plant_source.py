@@ -13,6 +13,10 @@ A ``[plant]`` section names its plant in one of three ways:
 - ``f = "..."``, ``g = "..."``, ``g_d = "..."`` with ``g0 = ...`` (and ``g_sign``, default +1): expressions over
   ``x1..xn`` and the parameters of ``[plant.params]`` (``ncskit.design.expression``).
 
+``positive = [...]`` and ``nonnegative = [...]`` in ``[plant]`` name parameters that must be > 0 and >= 0; a
+builder may declare the same as attributes (``arm.positive = ("J", "l")``). Either way a value of the wrong
+sign is refused by name before f and g are built, as the shipped plants refuse a length of 0.
+
 ``name`` is always given; for a builder or expressions it is only the plant's label.
 """
 from __future__ import annotations
@@ -24,7 +28,7 @@ import sys
 from pathlib import Path
 
 from .expression import parse_expression
-from .plant import Box, Plant
+from .plant import Box, Plant, require_params
 from .plant_registry import build_plant
 
 __all__ = ["plant_from_settings", "load_builder", "resolve_source", "relative_source", "is_file_source",
@@ -170,6 +174,7 @@ def _from_builder(ps) -> Plant:
             raise ValueError(f"plant.params: unknown parameter(s) {sorted(unknown)!r} for {ps.source!r}; "
                              f"known: {sorted(defaults)!r}")
         params = {**defaults, **params}
+    _check_signs(ps, params, builder)
     try:
         parts = builder(dict(params))
     except Exception as exc:  # the user's code: one line naming it
@@ -180,6 +185,24 @@ def _from_builder(ps) -> Plant:
         raise ValueError(f"plant.source = {ps.source!r}: the builder must return a dict with keys "
                          f"{sorted(need)!r}, got {got!r}")
     return _plant(ps, params, **parts)
+
+
+def _check_signs(ps, params: dict, builder=None) -> None:
+    """The parameters declared positive or non-negative (by the design or the builder) have their signs."""
+    by_design = {key: list(getattr(ps, key)) for key in ("positive", "nonnegative")}
+    by_builder = {key: getattr(builder, key, ()) for key in ("positive", "nonnegative")}
+    for key, names in by_builder.items():
+        if isinstance(names, str) or not isinstance(names, (list, tuple)) or not all(isinstance(v, str) for v in names):
+            raise ValueError(f"plant.source = {ps.source!r}: its attribute {key} = {names!r} must be a tuple of "
+                             f"parameter names")
+    for where, declared in (("plant", by_design), ("plant.source", by_builder)):
+        for key, names in declared.items():
+            unknown = [v for v in names if v not in params]
+            if unknown:
+                raise ValueError(f"{where}.{key} = {list(names)!r}: {unknown[0]!r} is not a parameter of the plant "
+                                 f"(known: {sorted(params)!r})")
+    require_params(params, by_design["positive"], by_design["nonnegative"], why="declared in [plant]")
+    require_params(params, by_builder["positive"], by_builder["nonnegative"], why=f"declared by {ps.source}")
 
 
 def _plant(ps, params, **parts) -> Plant:
@@ -212,9 +235,12 @@ def plant_from_settings(ps) -> Plant:
         return _from_builder(ps)
     if ps.f:
         n = len(ps.omega_lo)
+        _check_signs(ps, dict(ps.params))
         funcs = {key: parse_expression(getattr(ps, key), n, ps.params, f"plant.{key}") for key in EXPRESSION_KEYS}
         return _plant(ps, dict(ps.params), g_sign=ps.g_sign, g0=ps.g0, **funcs)
-    return build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi)
+    plant = build_plant(ps.name, ps.params, ps.u_max, ps.b_d, ps.omega_lo, ps.omega_hi)
+    _check_signs(ps, dict(plant.params))
+    return plant
 
 
 def check_plant_keys(ps) -> None:

@@ -43,7 +43,8 @@ ADAPTATION_LAWS = ("observer_error", "disturbance")
 
 # [plant] keys of a user plant -> their unset value (left out of the table, so registered plants' files and
 # hashes do not change)
-_USER_PLANT_KEYS = {"source": "", "f": "", "g": "", "g_d": "", "g_sign": 1, "g0": None}
+_USER_PLANT_KEYS = {"source": "", "f": "", "g": "", "g_d": "", "g_sign": 1, "g0": None, "positive": [],
+                    "nonnegative": []}
 
 
 def _tuple(name: str, value, length: int | None = None) -> tuple[float, ...]:
@@ -230,6 +231,9 @@ class PlantSettings(_Settings):
         The known sign of g, with expressions (+1 or -1).
     g0 : float, optional
         Lower bound of |g| on Omega, with expressions.
+    positive, nonnegative : tuple of str
+        Parameters that must be > 0 and >= 0 (a length, a mass, a friction): a design that gives one of them
+        another value is refused by name before f and g are built (``plant_source.plant_from_settings``).
 
     Examples
     --------
@@ -250,6 +254,8 @@ class PlantSettings(_Settings):
     g_d: str = ""
     g_sign: int = 1
     g0: float | None = None
+    positive: tuple[str, ...] = ()
+    nonnegative: tuple[str, ...] = ()
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -272,6 +278,12 @@ class PlantSettings(_Settings):
         if not isinstance(self.params, dict):
             raise ValueError(f"plant.params = {self.params!r}: must be a table of name = number")
         object.__setattr__(self, "params", {k: _scalar(f"plant.params.{k}", v) for k, v in dict(self.params).items()})
+        for key in ("positive", "nonnegative"):
+            names = getattr(self, key)
+            if isinstance(names, str) or not isinstance(names, (list, tuple)) \
+                    or not all(isinstance(v, str) and v for v in names):
+                raise ValueError(f"plant.{key} = {names!r}: must be a list of parameter names")
+            object.__setattr__(self, key, tuple(names))
 
     def to_dict(self) -> dict:
         """The section as a TOML table; the keys of a user plant appear only when set.

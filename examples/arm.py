@@ -21,3 +21,6 @@ def arm(p):
 
 # every parameter the builder reads, with its default; the design file may override any of them
 arm.defaults = {"J": 0.5, "b": 0.2, "m": 1.0, "g_a": 9.81, "l": 0.3, "k_t": 0.5, "g_d": 1.5, "g0": 0.9}
+# parameters that only make sense with one sign: a design giving J = 0 or b = -1 is refused by name
+arm.positive = ("J", "m", "g_a", "l", "k_t", "g_d", "g0")
+arm.nonnegative = ("b",)

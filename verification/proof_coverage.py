@@ -18,7 +18,8 @@ COVERED = {
 is said by each kind's registry entry (``ncskit.design.predictors``)."""
 
 KNOWN_FIELDS = {
-    "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params", "source", "f", "g", "g_d", "g_sign", "g0"},
+    "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params", "source", "f", "g", "g_d", "g_sign", "g0",
+                       "positive", "nonnegative"},  # the last two only refuse values, they change no dynamics
     "timing": {"h", "T", "rk4_substeps"},
     "companion": {"poles"},
     "basis_settings": {"lo", "hi", "points", "widths"},

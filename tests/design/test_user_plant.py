@@ -162,6 +162,44 @@ def test_bad_sources(tmp_path):
         assert message in str(err.value), (new, str(err.value))
 
 
+@pytest.mark.parametrize("old, new, message", [
+    ("eps = 0.8", "eps = -0.8", "plant.params.eps = -0.8: must be > 0 (declared in [plant])"),
+    ("c = 0.2", "c = -0.2", "plant.params.c = -0.2: must be >= 0 (declared in [plant])"),
+    ('positive = ["eps"]', 'positive = ["eps", "zeta"]',
+     "plant.positive = ['eps', 'zeta']: 'zeta' is not a parameter of the plant (known: ['beta', 'c', 'eps'])"),
+    ('positive = ["eps"]', 'positive = "eps"', "plant.positive = 'eps': must be a list of parameter names"),
+    ('positive = ["eps"]', "positive = [1]", "plant.positive = [1]: must be a list of parameter names"),
+])
+def test_declared_parameter_signs_of_expressions(tmp_path, old, new, message):
+    signed = {'omega_hi = [1.5, 3.0]\n': 'omega_hi = [1.5, 3.0]\npositive = ["eps"]\nnonnegative = ["c"]\n'}
+    good = load_design(_file(tmp_path, **signed))
+    assert good.plant_settings.positive == ("eps",) and good.plant_settings.nonnegative == ("c",)
+    assert "positive" not in load_design(DUFFING).to_dict()["plant"]  # the keys appear only when set
+    text = _file(tmp_path, **signed).read_text()
+    assert text.count(old) == 1
+    (tmp_path / "bad.toml").write_text(text.replace(old, new))
+    with pytest.raises(ValueError) as err:
+        load_design(tmp_path / "bad.toml")
+    assert str(err.value) == message
+
+
+def test_declared_parameter_signs_of_a_builder(tmp_path):
+    (tmp_path / "arm.py").write_text((ROOT / "examples" / "arm.py").read_text())
+    base = ARM.read_text()
+    for old, new, message in [("J = 0.5", "J = 0.0", "plant.params.J = 0.0: must be > 0 (declared by "),
+                              ("k_t = 0.5", "k_t = 0.5\nb = -0.2", "plant.params.b = -0.2: must be >= 0 (declared by ")]:
+        assert base.count(old) == 1
+        path = tmp_path / "d.toml"
+        path.write_text(base.replace(old, new))
+        with pytest.raises(ValueError) as err:
+            load_design(path)
+        assert str(err.value).startswith(message) and str(err.value).endswith("arm.py:arm)")
+    (tmp_path / "bad.py").write_text((ROOT / "examples" / "arm.py").read_text() + "arm.positive = 'J'\n")
+    path.write_text(base.replace('source = "arm.py:arm"', 'source = "bad.py:arm"'))
+    with pytest.raises(ValueError, match=r"its attribute positive = 'J' must be a tuple of parameter names"):
+        load_design(path)
+
+
 def test_cli_runs_on_user_plants(tmp_path, capsys):
     """export-c from the CLI on both examples; a broken expression is one line and exit 2."""
     from ncskit.cli import main
