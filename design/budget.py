@@ -12,6 +12,10 @@ under 1 kB per expression node to build, generate and compile, 8 bytes per store
 only need the right order of magnitude. The budget is ``DEFAULT_MAX_MEMORY`` bytes and
 ``DEFAULT_MAX_SECONDS`` seconds, or what ``memory_budget`` sets (the command line's
 ``--max-memory`` and ``--max-time``).
+
+A run too long to hold in memory is streamed instead (``stream_estimate``): its saved fields go to files
+on disk, the loop is evaluated ``STREAM_CHUNK`` samples at a time, and only a few numbers per sample stay in
+memory (the time axis, the disturbance, the Lyapunov function and the error norms a validation computes).
 """
 from __future__ import annotations
 
@@ -26,7 +30,7 @@ from .predictors import rollout_blocks
 __all__ = ["Budget", "SizeEstimate", "DEFAULT_MAX_MEMORY", "DEFAULT_MAX_SECONDS", "DEFAULT_MAX_MEMORY_TEXT",
            "current_budget", "memory_budget", "parse_size", "design_size", "code_estimate",
            "simulation_estimate", "monte_carlo_estimate", "check_estimate", "check_code", "check_simulation",
-           "check_monte_carlo"]
+           "check_monte_carlo", "STREAM_CHUNK", "stream_estimate", "should_stream", "check_stream", "check_disk"]
 
 DEFAULT_MAX_MEMORY = 2**30
 """Default memory budget: 1 GiB."""
@@ -45,6 +49,17 @@ SECONDS_PER_NODE = 3e-4
 
 SECONDS_PER_SAMPLE_STATE = 2e-9
 """Time per sample and per loop-state entry of a compiled run (1.3 us per sample of the pendulum's 344)."""
+
+STREAM_CHUNK = 10_000
+"""Samples per call of the loop when a run is streamed to disk (a multiple of the rollout's own chunk of 1000,
+so that a streamed run is the same computation as a held one). Its loop states take about 28 MB on the
+pendulum."""
+
+FIELDS_PER_SAMPLE_STATE = 4
+"""Saved numbers per sample and plant coordinate (x, xi_hat, x_p, x_d(t - T_ca))."""
+
+FIELDS_PER_SAMPLE = 5
+"""Saved scalars per sample (u, u_applied, y_m, y_tilde, ||W||)."""
 
 COPIES_PER_SIMULATION = 6
 """Runs a simulation report holds at once (the design's predictor, the baselines and the ideal loop); one of
@@ -449,3 +464,136 @@ def check_monte_carlo(design, runs: int, t_final: float, threads: int = 1,
     ValueError: --mc 1000000000 runs of 2e+04 samples: the Monte Carlo would need about 43.7 TB of memory, more than the budget of 1 GB (raise it with --max-memory)
     """
     return check_estimate(monte_carlo_estimate(design, runs, t_final, threads), budget)
+
+
+def _saved_bytes(design, samples: float) -> float:
+    """The bytes of one run's saved fields (``FIELDS_PER_SAMPLE_STATE`` n + ``FIELDS_PER_SAMPLE`` per sample)."""
+    return samples * (FIELDS_PER_SAMPLE_STATE * design.n + FIELDS_PER_SAMPLE) * 8.0
+
+
+def stream_estimate(design, t_final: float, runs: int = 1, with_states: int = 0) -> SizeEstimate:
+    """The memory and time of ``runs`` trajectories of ``t_final`` seconds streamed to disk.
+
+    What stays in memory: per run the time axis and the disturbance samples; for the validation run its
+    Lyapunov function; while an error norm is computed, a few n-vectors per sample; and per call of the
+    loop the states and diagnostics of ``STREAM_CHUNK`` samples. The saved fields go to disk (``check_disk``).
+
+    Parameters
+    ----------
+    design : Design
+    t_final : float
+        Horizon in seconds.
+    runs : int
+        Trajectories of the report.
+    with_states : int
+        Runs whose loop states are evaluated (the validation run's Lyapunov function).
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> held = simulation_estimate(pendulum_design(), 600.0, runs=6, with_states=1)
+    >>> streamed = stream_estimate(pendulum_design(), 600.0, runs=6, with_states=1)
+    >>> held.memory > DEFAULT_MAX_MEMORY > 5 * streamed.memory
+    True
+    """
+    size = design_size(design)
+    samples = float(t_final) / design.timing.h
+    per_sample = 2 * runs + with_states + 4 * size.n + 8  # t and d of every run, V, an error norm's temporaries
+    chunk = STREAM_CHUNK * (2 * size.state + 2 * (6 * size.n + 10))  # one call's states and diagnostics, twice
+    return SizeEstimate("the streamed simulation", (samples * per_sample + chunk) * 8.0,
+                        runs * samples * size.state * SECONDS_PER_SAMPLE_STATE,
+                        f"t_final = {t_final:g} s at timing.h = {design.timing.h:g} s: {samples:.4g} samples, "
+                        f"{runs} run(s) streamed to disk")
+
+
+def should_stream(design, t_final: float, runs: int = 1, with_states: int = 0,
+                  budget: Budget | None = None) -> bool:
+    """Whether ``runs`` trajectories of ``t_final`` seconds need more than a quarter of the memory budget.
+
+    Parameters
+    ----------
+    design : Design
+    t_final : float
+    runs, with_states : int
+        As in ``simulation_estimate``.
+    budget : Budget, optional
+        Default ``current_budget()``.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> should_stream(pendulum_design(), 20.0, 6, 1), should_stream(pendulum_design(), 600.0, 6, 1)
+    (False, True)
+    """
+    budget = budget or current_budget()
+    memory = simulation_estimate(design, t_final, runs, with_states).memory
+    return not math.isfinite(memory) or memory > budget.max_memory / 4
+
+
+def check_stream(design, t_final: float, runs: int = 1, with_states: int = 0,
+                 budget: Budget | None = None) -> SizeEstimate:
+    """``check_code`` and ``check_estimate(stream_estimate(...))``: call before a streamed simulation starts.
+
+    Parameters
+    ----------
+    design : Design
+    t_final : float
+    runs, with_states : int
+        As in ``stream_estimate``.
+    budget : Budget, optional
+
+    Returns
+    -------
+    SizeEstimate
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> check_stream(pendulum_design(), 600.0, 6, 1).what
+    'the streamed simulation'
+    """
+    check_code(design, budget)
+    return check_estimate(stream_estimate(design, t_final, runs, with_states), budget)
+
+
+def check_disk(design, t_final: float, runs: int, directory) -> float:
+    """The bytes ``runs`` streamed trajectories need in ``directory`` (their fields, then the npz written from
+    them), or ``ValueError`` when the file system there has less free space.
+
+    Parameters
+    ----------
+    design : Design
+    t_final : float
+    runs : int
+    directory : str or Path
+        Where the fields and the npz are written.
+
+    Returns
+    -------
+    float
+        The bytes needed.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from ncskit.design import pendulum_design
+    >>> check_disk(pendulum_design(), 20.0, 6, tempfile.gettempdir()) < 2**30
+    True
+    """
+    import shutil
+
+    samples = float(t_final) / design.timing.h
+    need = 2.0 * runs * _saved_bytes(design, samples)  # the fields and an uncompressed npz of them
+    free = shutil.disk_usage(directory).free
+    if need > free:
+        raise ValueError(f"t_final = {t_final:g} s: the streamed runs need about {_text(need)} on disk in "
+                         f"{directory}, which has {_text(free)} free")
+    return need

@@ -4,6 +4,7 @@ One concept per module:
 
 - ``networked``: ``simulate`` / ``simulate_scenario`` -> ``Trajectory`` (exact shift-register delays,
   zero-order hold), ``tracking_metrics``;
+- ``stream``: where a run's arrays live (``MemoryStore``, or ``DiskStore`` for a run streamed to disk);
 - ``compiled``: the same loop as gcc-compiled C (CasADi-generated loop step driven by a C loop,
   cached by design hash);
 - ``scenario``: seeded scenarios built from a design's ``[scenario]`` (``Scenario``, ``named_scenario``);
@@ -39,6 +40,7 @@ from .report import (
     simulation_report,
     validation_step,
 )
+from .stream import MEMORY, DiskStore, MemoryStore
 from .scenario import SCENARIO_NAMES, Scenario, named_scenario, sample_initial_states, scenario_from_design
 from .validation import LyapunovCheck, RadiusCheck, Validation, check_lyapunov, check_radius, validate
 
@@ -52,6 +54,9 @@ __all__ = [
     "tracking_metrics",
     "error_norms",
     "BACKENDS",
+    "DiskStore",
+    "MemoryStore",
+    "MEMORY",
     # scenarios
     "Scenario",
     "scenario_from_design",

@@ -131,7 +131,7 @@ class BaselineRun:
 
 
 def run_baselines(design, scenario: Scenario | None = None, after: float | None = None, labels=None,
-                  backend: str = "vm", progress: bool = False) -> BaselineRun:
+                  backend: str = "vm", progress: bool = False, store=None) -> BaselineRun:
     """Simulate every baseline (or ``labels``) on the same ``scenario``.
 
     Parameters
@@ -147,6 +147,8 @@ def run_baselines(design, scenario: Scenario | None = None, after: float | None 
         As in ``simulate``.
     progress : bool
         Show a tqdm bar (on stderr).
+    store : MemoryStore or DiskStore, optional
+        Where the runs' fields go (``simulate``; a ``DiskStore`` streams them to disk).
 
     Returns
     -------
@@ -171,7 +173,7 @@ def run_baselines(design, scenario: Scenario | None = None, after: float | None 
         items = tqdm(labels, desc="baselines", unit="run", file=sys.stderr)
     trajs, mets = {}, {}
     for label in items:
-        tr = simulate_scenario(baseline_design(design, label), scenario, backend=backend)
+        tr = simulate_scenario(baseline_design(design, label), scenario, backend=backend, store=store)
         trajs[label] = tr
         mets[label] = tracking_metrics(tr, after)
     return BaselineRun(scenario=scenario, trajectories=trajs, metrics=mets, after=after)

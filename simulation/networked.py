@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ncskit.design.budget import check_simulation
+from ncskit.design.budget import STREAM_CHUNK, check_simulation, check_stream
 from ncskit.design.closed_loop import controller_layout, initial_loop_state, loop_layout, loop_rollout, loop_step
 from ncskit.design.layout import diag_layout
 from ncskit.design.polynomials import require_finite
@@ -68,6 +68,8 @@ class Trajectory:
         Controller states before each step.
     valid : (N,) array, optional
         The validity sequence the run was given (None: every measurement that reached the controller).
+    V : (N,) array, optional
+        The ``lyapunov`` function given to ``simulate`` along the run (the controller state before each step).
 
     Examples
     --------
@@ -95,6 +97,7 @@ class Trajectory:
     wall_time: float
     ctrl: np.ndarray | None = None
     valid: np.ndarray | None = None
+    V: np.ndarray | None = None
 
     @property
     def m(self) -> int:
@@ -183,7 +186,8 @@ def _valid_samples(valid, N: int) -> np.ndarray:
 
 
 def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturbance=None, *,
-             reference=None, return_states: bool = False, backend: str = "vm", valid=None) -> Trajectory:
+             reference=None, return_states: bool = False, backend: str = "vm", valid=None, store=None,
+             lyapunov=None) -> Trajectory:
     """Run the networked loop of ``design`` from ``x0`` for ``t_final`` seconds.
 
     Parameters
@@ -206,6 +210,13 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         valid[k] = 0 drops the measurement of controller step k (the observer runs open loop). Default: every
         measurement arrives (with ``timing.startup = "hold"`` none arrives before step m_sc, whatever
         ``valid`` says).
+    store : MemoryStore or DiskStore, optional
+        Where the saved fields go (``simulation.stream``). With a ``DiskStore`` the run is streamed: the loop
+        runs ``STREAM_CHUNK`` samples at a time and the fields are memory maps of files on disk; the result is
+        the same, number for number, as the run held in memory.
+    lyapunov : callable, optional
+        ``lyapunov(xi, ctrl) -> (rows,)`` (as ``Certificate.lyapunov``), evaluated on the controller states
+        chunk by chunk into ``Trajectory.V``: what a streamed run's validation needs instead of every state.
 
     Returns
     -------
@@ -221,18 +232,26 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     >>> bool(np.all(dropped.y_tilde[59::10] == 0.0))
     True
     """
+    from .stream import MEMORY
+
     T_ca, n = design.timing.actuator_delay, design.n
     t_final = design.scenario.t_final if t_final is None else float(t_final)
     if not np.isfinite(t_final) or t_final <= 0:
         raise ValueError(f"t_final = {t_final!r}: must be a positive finite time")
-    check_simulation(design, t_final, 1, int(return_states))  # before building or allocating anything
+    store = MEMORY if store is None else store
+    # before building or allocating anything
+    if store.streamed:
+        if return_states:
+            raise ValueError("return_states: a streamed run keeps no loop states; pass lyapunov= instead")
+        check_stream(design, t_final, 1, int(lyapunov is not None))
+    else:
+        check_simulation(design, t_final, 1, int(return_states or lyapunov is not None))
     for name, value in (("x0", x0), ("xhat0", xhat0)):
         if value is not None:
             require_finite(name, value)
     t = design.timing.sample_times(t_final)
     N = t.size
     reference = design.reference if reference is None else reference
-    R = reference.vector(t, n)
     if disturbance is None:
         D = design.scenario.disturbance_profile().samples(t, design.scenario.seed)
     else:
@@ -243,43 +262,58 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         raise ValueError("disturbance: samples must be finite (no NaN or inf)")
     if valid is not None:
         valid = _valid_samples(valid, N)
-        R = np.vstack([R, valid[None, :]])
-    state0 = initial_loop_state(design, x0, xhat0)
+    state = initial_loop_state(design, x0, xhat0)
+    chunk = STREAM_CHUNK if store.streamed else N
+    with_states = return_states or lyapunov is not None
     # building/loading is not part of the run's time
-    rollout = _rollout(design, N, backend, return_states, valid is not None)
-    start = time.perf_counter()
-    S, G = rollout(state0, R, D[None, :])
-    wall = time.perf_counter() - start
-    lay = diag_layout(n)
-    G = G.T
-    ctrl = None
-    if return_states:
-        before = np.hstack([state0[:, None], S[:, :-1]]).T
-        ctrl = loop_layout(design).get(before, "ctrl")
-        assert ctrl.shape[1] == controller_layout(design).size
+    rollouts = {size: _rollout(design, size, backend, with_states, valid is not None)
+                for size in {min(chunk, N), N % chunk or chunk}}
+    lay, ctrl_lay = diag_layout(n), loop_layout(design)
+    fields = {name: store.empty(name, (N, n)) for name in ("x", "xi_hat", "x_p", "x_delayed_ref")}
+    fields.update({name: store.empty(name, (N,)) for name in ("u", "u_applied", "y_m", "y_tilde", "W_norm")})
+    ctrl = np.empty((N, controller_layout(design).size)) if return_states else None
+    V = np.empty(N) if lyapunov is not None else None
+    wall = 0.0
+    for i in range(0, N, chunk):
+        j = min(i + chunk, N)
+        R = reference.vector(t[i:j], n)
+        if valid is not None:
+            R = np.vstack([R, valid[None, i:j]])
+        start = time.perf_counter()
+        S, G = rollouts[j - i](state, R, D[None, i:j])
+        wall += time.perf_counter() - start
+        G = G.T
+        for name in ("x", "xi_hat", "x_p"):
+            fields[name][i:j] = lay.get(G, name)
+        for name in ("u", "u_applied", "y_m", "y_tilde", "W_norm"):
+            fields[name][i:j] = lay.get(G, name)[:, 0]
+        fields["x_delayed_ref"][i:j] = reference.vector(t[i:j] - T_ca, n)[:n].T
+        if with_states:
+            before = ctrl_lay.get(np.hstack([state[:, None], S[:, :-1]]).T, "ctrl")
+            if ctrl is not None:
+                ctrl[i:j] = before
+            if V is not None:  # xi(t_k) = x(t_k - T_sc), the plant at rest at x(0) before t = 0
+                rows = np.maximum(np.arange(i, j) - design.timing.m_sc, 0)
+                V[i:j] = np.asarray(lyapunov(fields["x"][rows], before), float)
+        state = np.asarray(S[:, -1], dtype=float)
+    fields = {name: store.done(array) for name, array in fields.items()}
     return Trajectory(
         design_hash=design.hash,
         kind=design.predictor.kind,
         t=t,
-        x=lay.get(G, "x"),
-        xi_hat=lay.get(G, "xi_hat"),
-        x_p=lay.get(G, "x_p"),
-        u=lay.get(G, "u")[:, 0],
-        u_applied=lay.get(G, "u_applied")[:, 0],
-        y_m=lay.get(G, "y_m")[:, 0],
-        y_tilde=lay.get(G, "y_tilde")[:, 0],
-        W_norm=lay.get(G, "W_norm")[:, 0],
-        x_delayed_ref=reference.vector(t - T_ca, n)[:n].T,
         disturbance=D,
         m_sc=design.timing.m_sc,
         m_ca=design.timing.m_ca,
         wall_time=wall,
         ctrl=ctrl,
         valid=valid,
+        V=V,
+        **fields,
     )
 
 
-def simulate_scenario(design, scenario, *, return_states: bool = False, backend: str = "vm") -> Trajectory:
+def simulate_scenario(design, scenario, *, return_states: bool = False, backend: str = "vm", store=None,
+                      lyapunov=None) -> Trajectory:
     """``simulate`` on a ``simulation.scenario.Scenario`` (checked against the design first).
 
     Parameters
@@ -291,6 +325,8 @@ def simulate_scenario(design, scenario, *, return_states: bool = False, backend:
         Keep the controller states (``Trajectory.ctrl``).
     backend : {"vm", "compiled"}
         As in ``simulate``.
+    store, lyapunov : optional
+        As in ``simulate`` (a streamed run).
 
     Returns
     -------
@@ -307,7 +343,7 @@ def simulate_scenario(design, scenario, *, return_states: bool = False, backend:
     scenario.check(design)
     return simulate(design, scenario.t_final, np.array(scenario.x0), np.array(scenario.xhat0),
                     scenario.disturbance_samples(design), reference=scenario.reference,
-                    return_states=return_states, backend=backend)
+                    return_states=return_states, backend=backend, store=store, lyapunov=lyapunov)
 
 
 def tracking_metrics(traj: Trajectory, after: float = 10.0) -> dict:

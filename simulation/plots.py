@@ -11,7 +11,55 @@ import numpy as np  # noqa: E402
 
 from ncskit.verification.certificate import ERROR_RADII  # noqa: E402
 
-__all__ = ["plot_comparison", "plot_run", "plot_mc_envelope"]
+__all__ = ["plot_comparison", "plot_run", "plot_mc_envelope", "decimated"]
+
+PLOT_POINTS = 20_000
+"""Points drawn per line at most: a longer line is drawn as its min/max envelope (``decimated``)."""
+
+
+def decimated(t, y, points: int = PLOT_POINTS):
+    """``(t, y)`` with at most ``points`` points: each of ``points / 2`` bins of samples is drawn as its
+    minimum and its maximum, so that no peak disappears from the figure (a streamed run of 10^6 samples
+    would otherwise hold every point in matplotlib's memory, in every figure format).
+
+    Parameters
+    ----------
+    t, y : (N,) array_like
+        The line's abscissae and ordinates (NaN stays NaN where a whole bin is undefined).
+    points : int
+        The most points returned (>= 2).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+
+    Examples
+    --------
+    >>> t = np.arange(10.0)
+    >>> decimated(t, t**2, points=4)[1].tolist()
+    [0.0, 16.0, 25.0, 81.0]
+    >>> decimated(t, t, points=100)[0].size
+    10
+    """
+    t, y = np.asarray(t), np.asarray(y)
+    N = t.size
+    if N <= points:
+        return t, y
+    bins = max(1, points // 2)
+    edges = np.linspace(0, N, bins + 1).astype(int)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # bins that are all NaN (undefined errors)
+        low = np.array([np.nanmin(y[a:b]) for a, b in zip(edges[:-1], edges[1:])])
+        high = np.array([np.nanmax(y[a:b]) for a, b in zip(edges[:-1], edges[1:])])
+    tt = np.column_stack([t[edges[:-1]], t[edges[1:] - 1]]).ravel()
+    return tt, np.column_stack([low, high]).ravel()
+
+
+def _line(ax, t, y, *args, log=False, **kwargs):
+    """``ax.plot`` (``semilogy`` with ``log``) of the decimated line."""
+    return (ax.semilogy if log else ax.plot)(*decimated(t, y), *args, **kwargs)
 
 
 def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",)) -> list:
@@ -45,12 +93,12 @@ def plot_comparison(trajectories: dict, out, stem: str = "demo", formats=("png",
     """
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     first = next(iter(trajectories.values()))
-    axes[0].plot(first.t, first.x_delayed_ref[:, 0], "k--", lw=1.2, label="$y_d(t-T)$")
+    _line(axes[0], first.t, first.x_delayed_ref[:, 0], "k--", lw=1.2, label="$y_d(t-T)$")
     for label, tr in trajectories.items():
-        axes[0].plot(tr.t, np.clip(tr.x[:, 0], -2, 2), lw=0.9, label=label)
-        axes[1].semilogy(tr.t, np.abs(tr.tracking_error) + 1e-12, lw=0.8, label=label)
-        axes[2].semilogy(tr.t, tr.observer_error + 1e-12, lw=0.8, label=label)
-        axes[3].plot(tr.t, tr.u, lw=0.6, label=label)
+        _line(axes[0], tr.t, np.clip(tr.x[:, 0], -2, 2), lw=0.9, label=label)
+        _line(axes[1], tr.t, np.abs(tr.tracking_error) + 1e-12, log=True, lw=0.8, label=label)
+        _line(axes[2], tr.t, tr.observer_error + 1e-12, log=True, lw=0.8, label=label)
+        _line(axes[3], tr.t, tr.u, lw=0.6, label=label)
     axes[0].set_ylabel("y (clipped to ±2)")
     axes[1].set_ylabel("|y - y_d(t-T)|")
     axes[2].set_ylabel("observer error")
@@ -131,12 +179,12 @@ def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf
     ['.pdf', '.png']
     """
     fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
-    axes[0].plot(traj.t, traj.x_delayed_ref[:, 0], "k--", lw=1.2, label="$y_d(t-T)$")
-    axes[0].plot(traj.t, np.clip(traj.x[:, 0], -2, 2), lw=0.9, label="y")
+    _line(axes[0], traj.t, traj.x_delayed_ref[:, 0], "k--", lw=1.2, label="$y_d(t-T)$")
+    _line(axes[0], traj.t, np.clip(traj.x[:, 0], -2, 2), lw=0.9, label="y")
     axes[0].set_ylabel("y (clipped to ±2)")
     axes[0].legend(fontsize=8)
-    axes[1].semilogy(traj.t, traj.observer_error + 1e-12, lw=0.8, label=r"$\|x(t-T)-\hat\xi(t)\|$")
-    axes[1].semilogy(traj.t, traj.tracking_norm + 1e-12, lw=0.8, label=r"$\|x(t)-x_d(t-T)\|$")
+    _line(axes[1], traj.t, traj.observer_error + 1e-12, log=True, lw=0.8, label=r"$\|x(t-T)-\hat\xi(t)\|$")
+    _line(axes[1], traj.t, traj.tracking_norm + 1e-12, log=True, lw=0.8, label=r"$\|x(t)-x_d(t-T)\|$")
     if validation is not None:
         for name, style in (("observer", "C0"), ("tracking", "C1")):
             r = validation.radii[name].radius
@@ -145,17 +193,17 @@ def plot_run(traj, out, stem: str = "run", validation=None, formats=("png", "pdf
                 axes[1].set_ylim(top=max(axes[1].get_ylim()[1], 2 * r))
     axes[1].set_ylabel("errors")
     axes[1].legend(fontsize=7)
-    axes[2].plot(traj.t, traj.W_norm, lw=0.9)
+    _line(axes[2], traj.t, traj.W_norm, lw=0.9)
     axes[2].set_ylabel(r"$\|\hat W\|$")
-    axes[3].plot(traj.t, traj.u, lw=0.6, label="u (controller)")
-    axes[3].plot(traj.t, traj.u_applied, lw=0.6, alpha=0.7, label="u(t-T) (applied)")
+    _line(axes[3], traj.t, traj.u, lw=0.6, label="u (controller)")
+    _line(axes[3], traj.t, traj.u_applied, lw=0.6, alpha=0.7, label="u(t-T) (applied)")
     axes[3].set_ylabel("u")
     axes[3].legend(fontsize=8)
     lyap = None if validation is None else validation.lyapunov
     if lyap is not None and lyap.V.size:
-        axes[4].semilogy(lyap.t, np.maximum(lyap.V, 1e-16), lw=0.9, label="V(t)")
+        _line(axes[4], lyap.t, np.maximum(lyap.V, 1e-16), log=True, lw=0.9, label="V(t)")
         if lyap.applicable:
-            axes[4].semilogy(lyap.t, np.maximum(lyap.bound, 1e-16), "k--", lw=1.0,
+            _line(axes[4], lyap.t, np.maximum(lyap.bound, 1e-16), "k--", log=True, lw=1.0,
                              label=r"bound: $\dot W=-\alpha W+\beta$, $W(t_0)=V(t_0)$")
         else:
             axes[4].set_title(f"no certified bound: {lyap.reason}", fontsize=8)

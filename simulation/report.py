@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ncskit.design.budget import COPIES_PER_SIMULATION, check_monte_carlo, check_simulation
+from ncskit.design.budget import COPIES_PER_SIMULATION, check_disk, check_monte_carlo, check_simulation, check_stream
 from ncskit.design.predictors import predictor_kind, predictor_kinds
 
 from .baselines import BaselineRun, baseline_table, run_baselines
@@ -111,7 +111,7 @@ class ValidationStep:
 
 
 def validation_step(design, certificate=None, scenario: Scenario | None = None, t_final: float | None = None,
-                    backend: str = "vm") -> ValidationStep:
+                    backend: str = "vm", store=None) -> ValidationStep:
     """Simulate ``design`` (controller states kept) and validate ``certificate`` on the run.
 
     Parameters
@@ -125,6 +125,9 @@ def validation_step(design, certificate=None, scenario: Scenario | None = None, 
         Horizon override for the default scenario.
     backend : {"vm", "compiled"}
         As in ``simulate``.
+    store : MemoryStore or DiskStore, optional
+        Where the run's fields go; with a ``DiskStore`` the run is streamed and the certificate's Lyapunov
+        function is evaluated on its states chunk by chunk (``simulate(..., lyapunov=...)``).
 
     Returns
     -------
@@ -138,8 +141,11 @@ def validation_step(design, certificate=None, scenario: Scenario | None = None, 
     False
     """
     scenario = scenario_from_design(design, t_final) if scenario is None else scenario
-    traj = simulate_scenario(design, scenario, return_states=True, backend=backend)
     cert, note = get_certificate(design, certificate)
+    if store is not None and store.streamed:
+        traj = simulate_scenario(design, scenario, backend=backend, store=store, lyapunov=cert.lyapunov)
+    else:
+        traj = simulate_scenario(design, scenario, return_states=True, backend=backend, store=store)
     return ValidationStep(trajectory=traj, certificate=cert, validation=validate(traj, cert), note=note)
 
 
@@ -365,7 +371,7 @@ class SimulationReport:
 
 def simulation_report(design, scenario: Scenario | None = None, *, certificate=None, backend: str = "auto",
                       crosscheck: bool = False, mc_runs: int = 0, threads: int = 2, processes: int = 1,
-                      progress: bool = True, client=None) -> SimulationReport:
+                      progress: bool = True, client=None, store=None) -> SimulationReport:
     """Simulate ``design`` on ``scenario`` with every baseline, validate a certificate, and optionally cross-check
     with CVODES and run a Monte Carlo.
 
@@ -377,7 +383,8 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
     certificate : Certificate, optional
         Default: ``ncskit.verification.certify(design)``.
     backend : {"auto", "vm", "compiled"}
-        ``auto``: the CasADi VM for the single runs and the compiled C loop for the Monte Carlo.
+        ``auto``: the CasADi VM for the single runs (compiled C when they are streamed) and the compiled C loop
+        for the Monte Carlo.
     crosscheck : bool
         Compare the design's run with CVODES (a Python loop: use short horizons).
     mc_runs : int
@@ -388,6 +395,10 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
         tqdm bars on stderr.
     client : distributed.Client, optional
         Run the Monte Carlo on this Dask cluster (``processes`` is then unused).
+    store : MemoryStore or DiskStore, optional
+        Where the runs' fields go. A run too long for the memory budget (``should_stream``) needs a
+        ``DiskStore``, which streams every run to disk (the command line puts it in its output folder);
+        the caller closes it after writing the report.
 
     Returns
     -------
@@ -410,12 +421,20 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
     scenario = scenario_from_design(design) if scenario is None else scenario
     scenario.check(design)
     # every run this report holds, and the Monte Carlo, are checked against the budget before any starts
-    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
+    if store is not None and store.streamed:
+        check_stream(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
+        check_disk(design, scenario.t_final, COPIES_PER_SIMULATION, store.directory)
+        if crosscheck:
+            raise ValueError("crosscheck: the CVODES cross-check holds the whole run in memory; not for a streamed "
+                             "run (shorten --t-final)")
+    else:
+        check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
     if mc_runs:
         check_monte_carlo(design, int(mc_runs), scenario.t_final, threads * processes)
-    single = "vm" if backend == "auto" else backend
-    step = validation_step(design, certificate, scenario=scenario, backend=single)
-    base = run_baselines(design, scenario, backend=single, progress=progress)
+    # a streamed run is long: compiling its loop costs less than the virtual machine's ~20x slower steps
+    single = ("compiled" if store is not None and store.streamed else "vm") if backend == "auto" else backend
+    step = validation_step(design, certificate, scenario=scenario, backend=single, store=store)
+    base = run_baselines(design, scenario, backend=single, progress=progress, store=store)
     cc = None
     if crosscheck:
         from .crosscheck import crosscheck as cvodes_crosscheck

@@ -425,8 +425,9 @@ def validate(traj, certificate, t_ultimate: float | None = None, check_hash: boo
     Parameters
     ----------
     traj : Trajectory
-        Run with ``return_states=True`` for the Lyapunov check (without the controller states the
-        Lyapunov check is reported as not applicable, never silently skipped).
+        Run with ``return_states=True`` for the Lyapunov check, or a streamed run whose ``V`` is this
+        certificate's ``lyapunov`` along it (without either the Lyapunov check is reported as not
+        applicable, never silently skipped).
     certificate : Certificate
         Anything with ``design_hash``, ``passed``, ``radii``, ``alpha``, ``beta`` and ``lyapunov`` (as
         ``ncskit.verification.Certificate``).
@@ -462,13 +463,16 @@ def validate(traj, certificate, t_ultimate: float | None = None, check_hash: boo
         if name not in certificate.radii:
             raise ValueError(f"validate: certificate has no radius {name!r} (has {sorted(certificate.radii)})")
         radii[name] = check_radius(name, traj.t, signals[name], certificate.radii[name], t_ultimate)
-    if traj.ctrl is None:
+    if traj.ctrl is None and traj.V is None:
         lyap = LyapunovCheck(float(certificate.alpha), float(certificate.beta), traj.t, np.zeros(0), np.zeros(0),
                              applicable=False, reason="the run has no controller states (simulate(..., "
                              "return_states=True))")
     else:
         m = traj.m
-        V = np.asarray(certificate.lyapunov(traj.xi[m:], traj.ctrl[m:]), float)
+        if traj.ctrl is not None:
+            V = np.asarray(certificate.lyapunov(traj.xi[m:], traj.ctrl[m:]), float)
+        else:  # a streamed run: simulate(..., lyapunov=certificate.lyapunov) evaluated it chunk by chunk
+            V = np.asarray(traj.V[m:], float)
         lyap = check_lyapunov(traj.t[m:], V, float(certificate.alpha), float(certificate.beta))
     return Validation(design_hash=traj.design_hash, certificate_passed=bool(certificate.passed), radii=radii,
                       lyapunov=lyap)

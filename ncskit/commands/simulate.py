@@ -30,9 +30,10 @@ def run(args) -> int:
     (0, True)
     """
     from ncskit.design import load_design
-    from ncskit.design.budget import COPIES_PER_SIMULATION, check_monte_carlo, check_simulation
+    from ncskit.design.budget import (COPIES_PER_SIMULATION, check_disk, check_monte_carlo, check_simulation,
+                                      check_stream, should_stream)
     from ncskit.export import OutputDir
-    from ncskit.simulation import named_scenario, simulation_heading, simulation_report
+    from ncskit.simulation import DiskStore, named_scenario, simulation_heading, simulation_report
     from ncskit.verification import Certificate
 
     if args.mc is not None and args.mc < 0:
@@ -51,22 +52,35 @@ def run(args) -> int:
     scheduler = getattr(args, "scheduler", None)
     if scheduler and not args.mc:
         raise ValueError(f"--scheduler {scheduler}: only the Monte Carlo runs on a cluster; add --mc N")
-    # refuse work that does not fit before anything is built or allocated
-    check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
+    # refuse work that does not fit before anything is built or allocated; a run too long to hold is streamed
+    stream = should_stream(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
+    if stream:
+        check_stream(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
+    else:
+        check_simulation(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)
     if args.mc:
         check_monte_carlo(design, args.mc, scenario.t_final, args.threads * args.processes)
     out = OutputDir(args.out, overwrite=args.force)
+    if stream:
+        disk = check_disk(design, scenario.t_final, COPIES_PER_SIMULATION, out.path)
     print(simulation_heading(design, scenario))
+    store = DiskStore(out.path) if stream else None
+    if stream:
+        print(f"streaming: {COPIES_PER_SIMULATION} runs of {scenario.t_final / design.timing.h:.0f} samples go to "
+              f"disk ({disk / 2**20 / 2:.0f} MB of fields in {store.directory.name}, removed at the end); "
+              f"trajectories.npz will take up to {disk / 2**20 / 2:.0f} MB")
     client = _client(scheduler) if scheduler else None
     try:
         report = simulation_report(design, scenario, certificate=certificate, backend=args.backend,
                                    crosscheck=args.crosscheck, mc_runs=args.mc or 0, threads=args.threads,
-                                   processes=args.processes, client=client)
+                                   processes=args.processes, client=client, store=store)
+        print("\n".join(report.lines()))
+        written = report.write(out)
     finally:
         if client is not None:
             client.close()
-    print("\n".join(report.lines()))
-    written = report.write(out)
+        if store is not None:
+            store.close()
     print("\nwrote: " + ", ".join(str(p) for p in written))
     return 0
 
@@ -106,7 +120,9 @@ def register(sub) -> None:
     p.add_argument("--scenario", default="default", choices=SCENARIO_NAMES,
                    help="disturbance scenario (default: the design's own)")
     p.add_argument("--seed", type=int, default=None, help="scenario and Monte Carlo seed (default: the design's)")
-    p.add_argument("--t-final", type=float, default=None, help="horizon in seconds (default: the design's)")
+    p.add_argument("--t-final", type=float, default=None,
+                   help="horizon in seconds (default: the design's); a run too long to hold in a quarter of "
+                        "--max-memory is streamed to disk in the output folder")
     p.add_argument("--mc", type=int, default=None, metavar="N",
                    help="also run an N-trajectory Monte Carlo (random x0 in the certified initial ball, bounded "
                         "band-limited random disturbances, seeded)")
@@ -116,7 +132,7 @@ def register(sub) -> None:
                    help="run the Monte Carlo on the Dask cluster of this scheduler (tcp://host:8786)")
     p.add_argument("--certificate", default=None, help="certificate JSON (default: certify the design)")
     p.add_argument("--backend", default="auto", choices=("auto", "vm", "compiled"),
-                   help="auto: CasADi VM for single runs, compiled C for the Monte Carlo")
+                   help="auto: CasADi VM for single runs, compiled C for streamed runs and the Monte Carlo")
     p.add_argument("--crosscheck", action="store_true", help="CVODES cross-check of the design's run")
     p.add_argument("--out", default="ncskit-out", help="output directory (default ./ncskit-out)")
     p.add_argument("--force", action="store_true", help="overwrite files that ncskit did not write")

@@ -21,6 +21,7 @@ import tomli_w
 
 ROOT = Path(__file__).resolve().parents[2]
 PENDULUM = ROOT / "examples" / "pendulum.toml"
+DUFFING = ROOT / "examples" / "duffing.toml"
 
 DELETE = object()
 """A ``DesignEdit`` value that removes the key."""
@@ -129,6 +130,13 @@ DESIGN_EDITS = [
     DesignEdit("100000 nested [", raw="[plant]\nu_max = " + "[" * 100000, expect=("TOML",)),
     DesignEdit("empty file", raw="", expect=("missing section",)),
     DesignEdit("alpha0 = 1e308", ("observer", "alpha0"), 1e308, ("observer.alpha0",), commands=("certify",)),
+    # parameter signs a plant declares
+    DesignEdit("plant.positive names no parameter", ("plant", "positive"), ["l", "length"],
+               ("plant.positive", "'length' is not a parameter")),
+    DesignEdit("plant.positive a string", ("plant", "positive"), "l", ("plant.positive", "list of parameter names")),
+    DesignEdit("declared positive, given negative", raw=DUFFING.read_text().replace(
+        "omega_hi = [1.5, 3.0]\n", 'omega_hi = [1.5, 3.0]\npositive = ["eps"]\n').replace("eps = 0.8", "eps = -0.8"),
+               expect=("plant.params.eps", "must be > 0", "declared in [plant]"), commands=("certify", "simulate")),
     # too large to build or hold: refused before any work (also run in a subprocess, ``HEAVY``)
     DesignEdit("rk4_substeps = 1e9", ("timing", "rk4_substeps"), 10**9, ("timing.rk4_substeps", "budget"),
                commands=("certify", "export-c", "simulate")),
@@ -219,8 +227,11 @@ ARGUMENT_CASES = [
     CliCase("--mc 1e9", ("simulate", "{design}", "--mc", "1000000000", "--out", "{out}"), expect=("--mc", "budget")),
     CliCase("--t-final 1e9", ("simulate", "{design}", "--t-final", "1e9", "--out", "{out}"),
             expect=("t_final", "budget")),
-    CliCase("--t-final 600", ("simulate", "{design}", "--t-final", "600", "--out", "{out}"),
-            expect=("t_final", "--max-memory")),
+    CliCase("--t-final 600 streamed over a 100M budget", ("simulate", "{design}", "--t-final", "600", "--max-memory",
+                                                          "100M", "--out", "{out}"),
+            expect=("t_final", "streamed", "--max-memory")),
+    CliCase("--t-final 6000 streamed", ("simulate", "{design}", "--t-final", "6000", "--out", "{out}"),
+            expect=("t_final", "streamed", "--max-memory")),
     CliCase("--t-final -1", ("simulate", "{design}", "--t-final", "-1", "--out", "{out}"), expect=("--t-final",)),
     CliCase("--t-final nan", ("simulate", "{design}", "--t-final", "nan", "--out", "{out}"), expect=("--t-final",)),
     CliCase("--t-final inf", ("simulate", "{design}", "--t-final", "inf", "--out", "{out}"), expect=("--t-final",)),
@@ -357,8 +368,8 @@ HEAVY = [
     CliCase("T = 1000: export-c (subprocess)", ("export-c", "{bad}", "--no-certify", "--out", "{out}"),
             expect=("(T_sc + T_ca)/h",), heavy=True,
             setup=lambda tmp: _write(tmp, DesignEdit("", ("timing", "T"), 1000.0).text())),
-    CliCase("600 s simulate (subprocess)", ("simulate", "{design}", "--t-final", "600", "--out", "{out}"),
-            expect=("t_final",), heavy=True),
+    CliCase("6000 s simulate (subprocess)", ("simulate", "{design}", "--t-final", "6000", "--out", "{out}"),
+            expect=("t_final", "streamed"), heavy=True),
     CliCase("--t-final 1e9 (subprocess)", ("simulate", "{design}", "--t-final", "1e9", "--out", "{out}"),
             expect=("t_final",), heavy=True),
     CliCase("basis 1000 x 1000: certify (subprocess)", ("certify", "{bad}"), expect=("basis.points",), heavy=True,
