@@ -17,7 +17,7 @@ from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
 from .input_file import read_input_text
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
-from .plant import Plant
+from .plant import Box, Plant
 from .plant_source import is_file_source, plant_from_settings, relative_source, resolve_source
 from .settings import (
     AdaptationSettings,
@@ -132,6 +132,10 @@ class Design:
             raise ValueError(f"scenario.x0 = {list(self.scenario.x0)!r}: need n = {n} values")
         if self.scenario.xhat0 and len(self.scenario.xhat0) != n:
             raise ValueError(f"scenario.xhat0 = {list(self.scenario.xhat0)!r}: need n = {n} values")
+        for key in ("x0", "xhat0"):
+            if getattr(self.scenario, key):
+                omega = Box(self.plant_settings.omega_lo, self.plant_settings.omega_hi)
+                omega.require_near(f"scenario.{key}", getattr(self.scenario, key))
         M = self.timing.M
         if M > 0 and M % self.predictor.block != 0:
             raise ValueError(

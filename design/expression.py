@@ -29,6 +29,12 @@ FUNCTIONS = {"sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "exp": ca.exp, "log": 
 """The functions an expression may call (one argument each), name -> CasADi operation."""
 
 _CONSTANTS = {"pi": math.pi}
+MAX_LENGTH = 10_000
+"""The longest expression accepted, in characters (a plant's f is a line of text, not a program)."""
+MAX_DEPTH = 100
+"""The deepest nesting of parentheses, function calls and signs accepted (the parser and the evaluation recurse)."""
+MAX_TERMS = 500
+"""The most operators accepted in one expression (its tree is evaluated recursively)."""
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)"
                     r"|(?P<op>\*\*|[-+*/^()]))")
 _STATE = re.compile(r"x([1-9][0-9]*)$")
@@ -65,9 +71,21 @@ class _Parser:
         self.text, self.where, self.n, self.params = text, where, n, params
         self.toks = _tokens(text, where)
         self.i = 0
+        self.depth = 0
+        operators = sum(1 for t in self.toks if t.kind == "op" and t.text not in "()")
+        if operators > MAX_TERMS:
+            raise ValueError(f"{where} = {text[:40]!r}...: {operators} operators, more than the {MAX_TERMS} an "
+                             f"expression may have")
+
+    def deeper(self, tok):
+        """One more level of nesting at ``tok`` (refused beyond ``MAX_DEPTH``)."""
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            self.fail(tok, f"nested more than {MAX_DEPTH} levels deep")
 
     def fail(self, tok: _Token, reason: str):
-        raise ValueError(f"{self.where} = {self.text!r}, column {tok.pos}: {reason}")
+        text = self.text if len(self.text) <= 80 else self.text[:40] + "..."
+        raise ValueError(f"{self.where} = {text!r}, column {tok.pos}: {reason}")
 
     def peek(self) -> _Token:
         return self.toks[self.i]
@@ -104,7 +122,9 @@ class _Parser:
         tok = self.peek()
         if tok.kind == "op" and tok.text in ("+", "-"):
             self.take()
+            self.deeper(tok)
             operand = self.unary()
+            self.depth -= 1
             return ("neg", operand) if tok.text == "-" else operand
         return self.power()
 
@@ -120,8 +140,10 @@ class _Parser:
         if tok.kind == "num":
             return ("num", float(tok.text))
         if tok.kind == "op" and tok.text == "(":
+            self.deeper(tok)
             node = self.sum()
             self.expect(")", tok)
+            self.depth -= 1
             return node
         if tok.kind == "name":
             return self.name(tok)
@@ -138,8 +160,10 @@ class _Parser:
             opened = self.take()
             if opened.text != "(":
                 self.fail(opened, f"function {word!r} needs '(' after it")
+            self.deeper(opened)
             arg = self.sum()
             self.expect(")", opened)
+            self.depth -= 1
             return ("call", word, arg)
         m = _STATE.match(word)
         if m:
@@ -246,6 +270,9 @@ def parse_expression(text: str, n: int, params: dict, where: str = "expression")
     """
     if not isinstance(text, str):
         raise ValueError(f"{where} = {text!r}: must be a string expression over x1..x{n}")
+    if len(text) > MAX_LENGTH:
+        raise ValueError(f"{where} = {text[:40]!r}...: {len(text)} characters, longer than the {MAX_LENGTH} an "
+                         f"expression may have")
     for name in params:
         if name in FUNCTIONS or name in _CONSTANTS or _STATE.match(name):
             raise ValueError(f"plant.params.{name}: the name is taken by a function, a constant or a state")

@@ -93,6 +93,38 @@ class Box:
         """Half-widths (hi - lo) / 2."""
         return 0.5 * (np.array(self.hi) - np.array(self.lo))
 
+    def require_near(self, name: str, x) -> np.ndarray:
+        """``x`` when every coordinate is finite and at most one width of the box beyond it, else ``ValueError``.
+
+        A start outside Omega is a legitimate experiment; one many widths away only overflows the model.
+
+        Parameters
+        ----------
+        name : str
+            The setting, for the message (``"scenario.x0"``).
+        x : array_like
+            A point of the box's dimension.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Examples
+        --------
+        >>> Box((-1.0,), (1.0,)).require_near("scenario.x0", [1e300])
+        Traceback (most recent call last):
+        ...
+        ValueError: scenario.x0 = [1e+300]: x1 = 1e+300 is more than one width of Omega beyond Omega's [-1, 1] (the plant is modelled on Omega)
+        """
+        v = np.asarray(x, dtype=float)
+        lo, hi = np.array(self.lo), np.array(self.hi)
+        far = ~np.isfinite(v) | (v < lo - (hi - lo)) | (v > hi + (hi - lo))
+        if np.any(far):
+            i = int(np.argmax(far))
+            raise ValueError(f"{name} = {v.tolist()}: x{i + 1} = {v[i]:g} is more than one width of Omega beyond "
+                             f"Omega's [{lo[i]:g}, {hi[i]:g}] (the plant is modelled on Omega)")
+        return v
+
     def contains(self, x, margin: float = 0.0) -> bool:
         """Whether x lies in the box shrunk by ``margin`` on every side.
 
@@ -203,7 +235,7 @@ class Plant:
         for point in points:
             for name, value in zip(("f", "g", "g_d"), fun(point)):
                 if not np.isfinite(float(value)):
-                    raise ValueError(f"plant {self.name!r}: {name}(x) = {float(value)} at x = {point.tolist()} "
+                    raise ValueError(f"plant.{name} of plant {self.name!r}: {name}(x) = {float(value)} at x = {point.tolist()} "
                                      f"(plant.params = {self.params}): the parameters make the model singular")
 
     # symbolic pieces -----------------------------------------------------------------------------

@@ -122,7 +122,8 @@ class Trajectory:
         """||x(t_k - T_sc) - xi_hat_k||, NaN for the first m_sc samples."""
         m, N = self.m_sc, self.t.size
         out = np.full(N, np.nan)
-        out[m:] = error_norms(self.x[: N - m] - self.xi_hat[m:])
+        if N > m:  # a run shorter than the delay has no defined sample
+            out[m:] = error_norms(self.x[: N - m] - self.xi_hat[m:])
         return out
 
     @property
@@ -130,14 +131,17 @@ class Trajectory:
         """||x(t_k + T_ca) - x_p(t_k)||, NaN for the last m_ca samples."""
         m, N = self.m_ca, self.t.size
         out = np.full(N, np.nan)
-        out[: N - m] = error_norms(self.x[m:] - self.x_p[: N - m])
+        if N > m:
+            out[: N - m] = error_norms(self.x[m:] - self.x_p[: N - m])
         return out
 
     @property
     def xi(self) -> np.ndarray:
         """xi(t_k) = x(t_k - T_sc), with the plant at rest at x(0) before t = 0 (the loop's initial state)."""
         m = self.m_sc
-        return np.vstack([np.repeat(self.x[:1], m, axis=0), self.x[: self.t.size - m]]) if m else self.x.copy()
+        if not m:
+            return self.x.copy()
+        return np.vstack([np.repeat(self.x[:1], m, axis=0), self.x[: max(self.t.size - m, 0)]])[: self.t.size]
 
 
 def error_norms(diff: np.ndarray) -> np.ndarray:
@@ -251,6 +255,8 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
             require_finite(name, value)
     t = design.timing.sample_times(t_final)
     N = t.size
+    if N < 1:
+        raise ValueError(f"t_final = {t_final!r}: shorter than one sample (timing.h = {design.timing.h:g} s)")
     reference = design.reference if reference is None else reference
     if disturbance is None:
         D = design.scenario.disturbance_profile().samples(t, design.scenario.seed)

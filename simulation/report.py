@@ -420,6 +420,13 @@ def simulation_report(design, scenario: Scenario | None = None, *, certificate=N
             raise ValueError(f"{name} = {value!r}: need an integer >= 1")
     scenario = scenario_from_design(design) if scenario is None else scenario
     scenario.check(design)
+    timing = design.timing
+    shortest = (2 * max(timing.m_sc, timing.m_ca) + 2) * timing.h
+    if scenario.t_final < shortest - 1e-12:
+        # the validated errors are defined only between T_sc and t_final - T_ca; the tail is the second half
+        raise ValueError(f"t_final = {scenario.t_final:g} s: a simulation report needs at least "
+                         f"2 max(T_sc, T_ca) + 2 h = {shortest:g} s (the observer error is defined only after T_sc, "
+                         f"the prediction error only until t_final - T_ca)")
     # every run this report holds, and the Monte Carlo, are checked against the budget before any starts
     if store is not None and store.streamed:
         check_stream(design, scenario.t_final, COPIES_PER_SIMULATION, with_states=1)

@@ -89,6 +89,8 @@ class Scenario:
         n = design.n
         if len(self.x0) != n or len(self.xhat0) != n:
             raise ValueError(f"scenario {self.name!r}: x0/xhat0 need n = {n} values, got {len(self.x0)}/{len(self.xhat0)}")
+        for key in ("x0", "xhat0"):
+            design.plant.omega.require_near(f"scenario.{key}", getattr(self, key))
         b_d = design.plant.b_d
         if self.disturbance.amplitude > b_d * (1 + 1e-12) and not self.allow_exceeding_bd:
             raise ValueError(f"scenario {self.name!r}: disturbance amplitude {self.disturbance.amplitude:g} exceeds "

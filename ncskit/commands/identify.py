@@ -64,7 +64,13 @@ def run(args) -> int:
     target = output_path(args.design, args.out)
     if target.exists() and not args.force:
         raise FileExistsError(f"{str(target)!r} exists; pass --force to replace it")
-    report = identify(design, read_data(args.data), window=args.window)
+    data = read_data(args.data)
+    try:
+        report = identify(design, data, window=args.window)
+    except ValueError as exc:  # name the file: "data: too short" is about it
+        text = str(exc)
+        raise ValueError(f"--data {args.data}: {text.removeprefix('data: ')}" if text.startswith("data: ")
+                         else text) from None
     print(f"ncskit identify: {args.design} (plant {design.plant.name}, n = {design.n}, "
           f"{design.regressor_size} weights) from {args.data}")
     print(report.summary())

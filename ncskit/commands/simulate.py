@@ -92,7 +92,7 @@ def _client(address: str):
     except ImportError:
         raise ValueError(f"--scheduler {address}: needs Dask's distributed (pip install 'ncskit[dask]')") from None
     try:
-        return Client(address, timeout="10s")
+        return Client(address, timeout="5s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise ValueError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc})") from None
 

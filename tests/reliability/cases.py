@@ -130,6 +130,18 @@ DESIGN_EDITS = [
     DesignEdit("100000 nested [", raw="[plant]\nu_max = " + "[" * 100000, expect=("TOML",)),
     DesignEdit("empty file", raw="", expect=("missing section",)),
     DesignEdit("alpha0 = 1e308", ("observer", "alpha0"), 1e308, ("observer.alpha0",), commands=("certify",)),
+    DesignEdit("x0 1e300", ("scenario", "x0"), [1e300, 0.0], ("scenario.x0", "beyond Omega"),
+               commands=("simulate",)),
+    DesignEdit("xhat0 far outside", ("scenario", "xhat0"), [0.0, -40.0], ("scenario.xhat0", "x2 = -40"),
+               commands=("simulate",)),
+    DesignEdit("f nested 500 deep", raw=DUFFING.read_text().replace(
+        '"-c*x2 - x1 - eps*x1^3"', '"' + "(" * 500 + "x1" + ")" * 500 + '"'),
+               expect=("plant.f", "nested more than 100 levels")),
+    DesignEdit("f of 300 000 terms", raw=DUFFING.read_text().replace(
+        '"-c*x2 - x1 - eps*x1^3"', '"' + "+".join(["x1"] * 300000) + '"'),
+               expect=("plant.f", "characters, longer than")),
+    DesignEdit("f divides by zero", raw=DUFFING.read_text().replace('"-c*x2 - x1 - eps*x1^3"', '"x1/0"'),
+               expect=("plant.f", "f(x) = inf")),
     # parameter signs a plant declares
     DesignEdit("plant.positive names no parameter", ("plant", "positive"), ["l", "length"],
                ("plant.positive", "'length' is not a parameter")),
@@ -220,6 +232,12 @@ FILE_CASES = [
 ]
 
 ARGUMENT_CASES = [
+    CliCase("--t-final below one sample", ("simulate", "{design}", "--t-final", "0.0001", "--out", "{out}"),
+            expect=("t_final", "needs at least")),
+    CliCase("--t-final below twice the delay", ("simulate", "{design}", "--t-final", "0.06", "--out", "{out}"),
+            expect=("t_final", "2 max(T_sc, T_ca)")),
+    CliCase("identify: one row of data", ("identify", "{design}", "--data", "{bad}"), expect=("one.csv", "too short"),
+            setup=_file("one.csv", "t,y,u\n0,0,0\n")),
     CliCase("--threads 0", ("simulate", "{design}", "--threads", "0", "--out", "{out}"), expect=("--threads",)),
     CliCase("--processes 0", ("simulate", "{design}", "--processes", "0", "--out", "{out}"),
             expect=("--processes",)),

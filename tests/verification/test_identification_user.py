@@ -177,4 +177,5 @@ def test_experiment_and_identify_commands(tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("t,y,u\n0,0,nan\n0.001,0,1\n0.002,0,1\n")
     assert main(["identify", str(design_file), "--data", str(bad), "--out", str(tmp_path / "x.toml")]) == 2
-    assert capsys.readouterr().err.strip() == "ncskit identify: error: data: u[0] = nan (NaN or inf; 1 such values)"
+    assert capsys.readouterr().err.strip() == (f"ncskit identify: error: --data {bad}: u[0] = nan (NaN or inf; 1 such "
+                                               f"values)")
