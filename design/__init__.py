@@ -68,6 +68,7 @@ from .settings import (
     ScenarioSettings,
     TimingSettings,
 )
+from .network_settings import NetworkSettings
 from .shaping import ReferenceShaping, reference_shaping
 from .signals import Disturbance
 
@@ -88,6 +89,7 @@ __all__ = [
     "ControllerSettings",
     "ReferenceSettings",
     "ScenarioSettings",
+    "NetworkSettings",
     "BENCHMARK_DESIGNS",
     "pendulum_design",
     "pendulum_fast_design",

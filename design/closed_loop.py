@@ -65,6 +65,8 @@ __all__ = [
     "loop_step",
     "loop_rollout",
     "LoopRollout",
+    "NETWORK_ROWS",
+    "network_bounds",
     "initial_controller_state",
     "estimate_copies",
     "initial_loop_state",
@@ -90,12 +92,47 @@ def _cached(what: str, design, build, *args):
     return value
 
 
-def controller_layout(design) -> Layout:
+def network_bounds(design, networked: bool = True) -> tuple[int, int]:
+    """The delay bounds (A_sc, A_ca) in samples the time-stamped loop is sized by.
+
+    Parameters
+    ----------
+    design : Design
+    networked : bool
+        False: the nominal delays (m_sc, m_ca), the loop without ``[network]``.
+
+    Returns
+    -------
+    (int, int)
+        ``network.T_sc_max / h`` and ``network.T_ca_max / h`` (the nominal delays where not given or without a
+        ``[network]`` table).
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> network_bounds(pendulum_design().with_(network={"T_sc_max": 0.06}))
+    (60, 50)
+    """
+    tm = design.timing
+    if not networked or design.network is None:
+        return tm.m_sc, tm.m_ca
+    return design.network.bound_samples(tm)
+
+
+def _older_inputs(design, networked: bool) -> int:
+    """A_sc - m_sc: how many controls before the horizon the time-stamped controller keeps (``uold``)."""
+    return network_bounds(design, networked)[0] - design.timing.m_sc
+
+
+def controller_layout(design, networked: bool = False) -> Layout:
     """The controller state of ``design``: the shared fields, then its predictor kind's own.
 
     Parameters
     ----------
     design : Design
+    networked : bool
+        The time-stamped controller (``controller_step(design, networked=True)``): with a time-varying sensor
+        delay it keeps ``uold`` and ``lag`` too.
 
     Returns
     -------
@@ -113,15 +150,19 @@ def controller_layout(design) -> Layout:
     return controller_state_layout(
         design.n, design.regressor_size, design.timing.M, own,
         filter_states=design.adaptation.law == "observer_error", disturbance=design.observer.estimates_disturbance,
-        started=hold, age=hold and design.timing.settle_steps > 0, offset=bool(design.controller.shaping_poles))
+        started=hold, age=hold and design.timing.settle_steps > 0, offset=bool(design.controller.shaping_poles),
+        older_inputs=_older_inputs(design, networked))
 
 
-def loop_layout(design) -> Layout:
+def loop_layout(design, networked: bool = False) -> Layout:
     """The loop state of ``design``: plant, controller, both delay lines (and the sensor line's fill count).
 
     Parameters
     ----------
     design : Design
+    networked : bool
+        The time-stamped loop (``loop_step(design, networked=True)``): lines as long as the delay bounds, the
+        time-stamped controller and the actuator's held input ``uheld``.
 
     Returns
     -------
@@ -134,6 +175,9 @@ def loop_layout(design) -> Layout:
     (50, 50)
     """
     tm = design.timing
+    if networked:
+        A_sc, A_ca = network_bounds(design)
+        return loop_state_layout(design.n, controller_layout(design, True), A_sc, A_ca, held_input=True)
     return loop_state_layout(design.n, controller_layout(design), tm.m_sc, tm.m_ca, _counts_fill(design))
 
 
@@ -171,17 +215,43 @@ def _control_law(design, model, x_p, r, d_c=None):
     return u, u_raw, g_clip, f_hat, s
 
 
-def _build_controller_step(design) -> ca.Function:
+def _select(candidates, index):
+    """candidates[index] for a symbolic integer-valued index (clipped to the list; exact, no arithmetic)."""
+    out = candidates[-1]
+    for i in reversed(range(len(candidates) - 1)):
+        out = ca.if_else(index < i + 0.5, candidates[i], out)
+    return out
+
+
+def _span(design, model, z, U, first, count, extra=None):
+    """z advanced over ``count`` samples (symbolic, 0 gives z) whose inputs are U[first .. first + count - 1].
+
+    One stretch of ``timing.rk4_substeps`` RK4 steps over count h with the mean of those inputs held, as a
+    rollout block; only the entries U[M:] (the older inputs, ``uold``) can be in the stretch.
+    """
+    M = design.timing.M
+    total = 0
+    for i in range(M, U.shape[0]):
+        total = total + ca.if_else((i > first - 0.5) * (i < first + count - 0.5), U[i], 0)
+    held = model.held(total / ca.fmax(count, 1))
+    f = held if extra is None else (lambda x: held(x) + extra)
+    return rk4(f, z, count * design.timing.h, design.timing.rk4_substeps)
+
+
+def _build_controller_step(design, networked: bool = False) -> ca.Function:
     n, M = design.n, design.timing.M
     h = design.timing.h
     q = design.timing.rk4_substeps
     kind = predictor_kind(design.predictor.kind)
-    lay = controller_layout(design)
+    lay = controller_layout(design, networked)
     eso = design.observer.estimates_disturbance
+    m_sc, m_ca = design.timing.m_sc, design.timing.m_ca
+    older = _older_inputs(design, networked)  # > 0: time-varying sensor delay, the estimate's age varies
 
     y_m = ca.SX.sym("y_m")
     r = ca.SX.sym("ref", n + 1)
     valid = ca.SX.sym("valid")
+    age = ca.SX.sym("age")
     state = ca.SX.sym("state", lay.size)
     fields = lay.unpack(state)
     xi, W, ubuf = fields["xi_hat"], fields["W"], fields["ubuf"]
@@ -198,9 +268,20 @@ def _build_controller_step(design) -> ca.Function:
         d_max = design.observer.d_max
         d_c = d_hat if d_max == math.inf else _sat(d_hat, -d_max, d_max)
 
+    if older:
+        # the newest measurement y(t_k - a h), m_sc <= a <= A_sc, is at least as new as the estimate (age lag):
+        # catch the estimate up to it, then predict over a + m_ca samples; without one, predict over lag + m_ca
+        A_sc = m_sc + older
+        lag = fields["lag"]
+        U = ca.vertcat(ubuf, fields["uold"])  # U[i] = u_{k-1-i}, A_sc + m_ca entries
+        g = ca.if_else(valid > 0.5, ca.fmin(ca.fmax(age, m_sc), lag), lag)
+        extra = None if d_c is None else _e_n(n) * d_c
+        xi = _span(design, model, xi, U, g + m_ca, lag - g, extra)
+        y_tilde = ca.if_else(valid > 0.5, y_m - xi[0], 0)
+        head = _span(design, model, xi, U, M, g - m_sc, extra)
     u_chrono = [ubuf[i] for i in reversed(range(M))]  # u_{k-M}, ..., u_{k-1}
     own = {name: fields[name] for name, _ in kind.state_fields(design)}
-    pstep = PredictorStep(design, model, xi, u_chrono, y_tilde, own, d_c)
+    pstep = PredictorStep(design, model, head if older else xi, u_chrono, y_tilde, own, d_c)
     x_p = kind.predict(pstep)
 
     ref, offset_next = r, None
@@ -214,6 +295,8 @@ def _build_controller_step(design) -> ca.Function:
     if start.hold:
         u = ca.if_else(start.control_on, u, 0)
     v = ubuf[M - 1] if M > 0 else u
+    if older:
+        v = _select([u] + [U[i] for i in range(U.shape[0])], g + m_ca)  # the input applied at t_k - g h
 
     held = model.held(v)
     observed = held if not eso else (lambda x: held(x) + _e_n(n) * d_hat)
@@ -234,6 +317,16 @@ def _build_controller_step(design) -> ca.Function:
         nxt["d_hat"] = d_hat + h * design.eso.l_d * y_tilde
     if offset_next is not None:
         nxt["offset"] = offset_next
+    if older:
+        # without a new measurement the estimate waits (its age grows) until the bound, then runs open loop;
+        # the weights, filters and disturbance estimate live on the estimate's time axis and wait with it
+        moves = ca.fmax(valid > 0.5, lag > A_sc - 0.5)
+        for name in ("xi_hat", "W", "zeta", "d_hat"):
+            if name in nxt:
+                nxt[name] = ca.if_else(moves, ca.vec(nxt[name]), ca.vec(fields[name]))
+        nxt["lag"] = ca.if_else(valid > 0.5, g, ca.fmin(lag + 1, A_sc))
+        U_next = _shift_in(u, U)
+        nxt["ubuf"], nxt["uold"] = U_next[:M], U_next[M:]
     if start.hold:
         # until the first valid sample nothing moves but the input buffer (which takes u = 0)
         nxt = {name: value if name == "ubuf" else ca.if_else(start.started, ca.vec(value), fields[name])
@@ -242,6 +335,9 @@ def _build_controller_step(design) -> ca.Function:
     state_next = lay.pack_sx(**nxt)
     aux = aux_layout(n).pack_sx(x_p=x_p, y_tilde=y_tilde, u_raw=u_raw, g_hat=g_clip, f_hat=f_hat, s=s)
     u, state_next, aux = ca.cse([u, state_next, aux])
+    if networked:
+        return ca.Function("ncs_network_controller_step", [y_m, r, valid, age, state], [u, state_next, aux],
+                           ["y_m", "ref", "valid", "age", "state"], ["u", "state_next", "aux"])
     return ca.Function(
         "ncs_controller_step",
         [y_m, r, valid, state],
@@ -251,7 +347,7 @@ def _build_controller_step(design) -> ca.Function:
     )
 
 
-def controller_step(design, real: str = "double") -> ca.Function:
+def controller_step(design, real: str = "double", networked: bool = False) -> ca.Function:
     """One controller step as a CasADi Function (the module docstring's equations).
 
     Parameters
@@ -260,13 +356,17 @@ def controller_step(design, real: str = "double") -> ca.Function:
     real : {"double", "float"}
         The scalar type of the code that will evaluate it: float generated code needs the RBF
         clamps of ``EXP_RANGES["float"]`` (``working_precision``). CasADi itself evaluates in double.
+    networked : bool
+        The time-stamped controller: one more input, ``age``, the age a of y_m in samples (the module
+        docstring's time-stamped step); its state is ``controller_layout(design, networked=True)``.
 
     Returns
     -------
     casadi.Function
         ``(y_m, ref, valid, state) -> (u, state_next, aux)``: y_m = y(t_k - T_sc), ref the (n+1)-vector of
         ``ReferenceSettings.vector``, ``valid = 0`` marks a dropped sample, state and state_next in
-        ``controller_layout``, aux in ``aux_layout``. Built once per design (bounded cache).
+        ``controller_layout``, aux in ``aux_layout``. Built once per design (bounded cache). With
+        ``networked``: ``(y_m, ref, valid, age, state) -> (u, state_next, aux)``.
 
     Examples
     --------
@@ -278,8 +378,10 @@ def controller_step(design, real: str = "double") -> ca.Function:
     """
     def build():
         with working_precision(real):
-            return _build_controller_step(design)
+            return _build_controller_step(design, networked)
 
+    if networked:
+        return _cached("network_controller", design, build, real)
     return _cached("controller", design, build, real)
 
 
@@ -314,6 +416,15 @@ def plant_step(design) -> ca.Function:
     return _cached("plant", design, lambda: _build_plant_step(design))
 
 
+def _diag(n, clay, c, aux, u, u_applied, y_m, x):
+    """The diagnostics of one loop step (``diag_layout``) from the controller state c and its aux output."""
+    al = aux_layout(n)
+    return diag_layout(n).pack_sx(
+        u=u, u_applied=u_applied, y_m=y_m, x=x, xi_hat=clay.get(c, "xi_hat"), x_p=al.get(aux, "x_p"),
+        y_tilde=al.get(aux, "y_tilde"), u_raw=al.get(aux, "u_raw"), g_hat=al.get(aux, "g_hat"), s=al.get(aux, "s"),
+        W_norm=ca.norm_2(clay.get(c, "W")))
+
+
 def _build_loop_step(design, with_valid: bool) -> ca.Function:
     n, m_sc, m_ca = design.n, design.timing.m_sc, design.timing.m_ca
     lay = loop_layout(design)
@@ -342,18 +453,53 @@ def _build_loop_step(design, with_valid: bool) -> ca.Function:
     x_next = pstep(x, u_applied, d)
     state_next = lay.pack_sx(x=x_next, ctrl=c_next, yline=_shift_in(y_now, yline), uline=_shift_in(u, uline),
                              **fields)
-    al = aux_layout(n)
-    diag = diag_layout(n).pack_sx(
-        u=u, u_applied=u_applied, y_m=y_m, x=x, xi_hat=clay.get(c, "xi_hat"), x_p=al.get(aux, "x_p"),
-        y_tilde=al.get(aux, "y_tilde"), u_raw=al.get(aux, "u_raw"), g_hat=al.get(aux, "g_hat"), s=al.get(aux, "s"),
-        W_norm=ca.norm_2(clay.get(c, "W")))
+    diag = _diag(n, clay, c, aux, u, u_applied, y_m, x)
     state_next, diag = ca.cse([state_next, diag])
     ref_name = "ref_valid" if with_valid else "ref"
     return ca.Function("ncs_loop_step", [state, drive, d], [state_next, diag], ["state", ref_name, "d"],
                        ["state_next", "diag"])
 
 
-def loop_step(design, with_valid: bool = False) -> ca.Function:
+NETWORK_ROWS = ("sensor_age", "sensor_new", "actuator_age", "actuator_new")
+"""The rows the time-stamped loop step takes after the reference, one column per sample: the age (samples) of
+the newest measurement the controller holds and whether it is new at this step, the age of the newest control
+the actuator holds and whether it is new."""
+
+
+def _build_network_loop_step(design) -> ca.Function:
+    n, m_sc, m_ca = design.n, design.timing.m_sc, design.timing.m_ca
+    A_sc, A_ca = network_bounds(design)
+    lay = loop_layout(design, networked=True)
+    clay = controller_layout(design, networked=True)
+    ctrl = controller_step(design, networked=True)
+    pstep = plant_step(design)
+    state = ca.SX.sym("loop_state", lay.size)
+    drive = ca.SX.sym("ref_network", n + 1 + len(NETWORK_ROWS))
+    r = drive[: n + 1]
+    s_age, s_new, a_age, a_new = (drive[n + 1 + i] for i in range(len(NETWORK_ROWS)))
+    d = ca.SX.sym("d")
+    x = lay.get(state, "x")
+    c = lay.get(state, "ctrl")
+    yline = lay.get(state, "yline")
+    uline = lay.get(state, "uline")
+    y_now = x[0]
+    # the receiver keeps the newest packet: y(t_k - a h) (a selects the sensor line), u_{k-b} (b the actuator's)
+    a = ca.fmin(ca.fmax(s_age, m_sc), A_sc)
+    y_m = _select([y_now] + [yline[i] for i in range(A_sc)], a)
+    u, c_next, aux = ctrl(y_m, r, s_new, a, c)
+    b = ca.fmin(ca.fmax(a_age, m_ca), A_ca)
+    newest = _select([u] + [uline[i] for i in range(A_ca)], b)
+    u_applied = ca.if_else(a_new > 0.5, newest, lay.get(state, "uheld"))  # no new control: hold the last one
+    x_next = pstep(x, u_applied, d)
+    state_next = lay.pack_sx(x=x_next, ctrl=c_next, yline=_shift_in(y_now, yline), uline=_shift_in(u, uline),
+                             uheld=u_applied)
+    diag = _diag(n, clay, c, aux, u, u_applied, y_m, x)
+    state_next, diag = ca.cse([state_next, diag])
+    return ca.Function("ncs_network_loop_step", [state, drive, d], [state_next, diag], ["state", "ref_network", "d"],
+                       ["state_next", "diag"])
+
+
+def loop_step(design, with_valid: bool = False, networked: bool = False) -> ca.Function:
     """One sample of the networked loop as a CasADi Function: controller, both delay lines, plant.
 
     Parameters
@@ -363,6 +509,13 @@ def loop_step(design, with_valid: bool = False) -> ca.Function:
         Take the validity of each step's measurement as an input: the reference vector gets one more entry,
         valid_k (1: the measurement arrives, 0: it is dropped). Without it every measurement that the sensor
         line holds arrives.
+    networked : bool
+        The time-stamped loop of a time-varying, lossy network: the reference vector gets the rows
+        ``NETWORK_ROWS`` (n + 5 entries; ``with_valid`` is then ignored, ``sensor_new`` is the validity). The
+        controller uses the newest measurement, y(t_k - a h) with a = ``sensor_age``, and predicts over its age
+        (``controller_step(..., networked=True)``); the actuator applies u_{k-b}, b = ``actuator_age``, when
+        ``actuator_new`` and else holds its last input. The lines are as long as the delay bounds
+        (``network_bounds``); ages are clipped to [nominal, bound].
 
     Returns
     -------
@@ -379,7 +532,11 @@ def loop_step(design, with_valid: bool = False) -> ca.Function:
     True
     >>> loop_step(d, with_valid=True).size1_in(1)
     4
+    >>> loop_step(d, networked=True).size1_in(1)
+    7
     """
+    if networked:
+        return _cached("network_loop", design, lambda: _build_network_loop_step(design))
     return _cached("loop", design, lambda: _build_loop_step(design, bool(with_valid)), bool(with_valid))
 
 
@@ -400,6 +557,8 @@ class LoopRollout:
         Number of samples N (>= 1).
     with_valid : bool
         The loop step of ``loop_step(design, with_valid=True)``.
+    networked : bool
+        The time-stamped loop step (``loop_step(design, networked=True)``; R has the rows ``NETWORK_ROWS`` last).
 
     Examples
     --------
@@ -413,14 +572,18 @@ class LoopRollout:
 
     CHUNK = 1000
 
-    def __init__(self, design, steps: int, with_valid: bool = False):
+    def __init__(self, design, steps: int, with_valid: bool = False, networked: bool = False):
         if int(steps) != steps or steps < 1:
             raise ValueError(f"steps = {steps!r}: need an integer >= 1")
         self.steps = int(steps)
         self.size = min(self.CHUNK, self.steps)
         with_valid = bool(with_valid)
+        networked = bool(networked)
 
         def chunk(size):
+            if networked:
+                return _cached("network_mapaccum", design,
+                               lambda: loop_step(design, networked=True).mapaccum("ncs_rollout", size), size)
             return _cached("mapaccum", design,
                            lambda: loop_step(design, with_valid).mapaccum("ncs_rollout", size), size, with_valid)
 
@@ -465,7 +628,7 @@ class LoopRollout:
         return np.hstack(states), np.hstack(diags)
 
 
-def loop_rollout(design, steps: int, with_valid: bool = False) -> LoopRollout:
+def loop_rollout(design, steps: int, with_valid: bool = False, networked: bool = False) -> LoopRollout:
     """The loop over ``steps`` samples via ``mapaccum``.
 
     Parameters
@@ -475,6 +638,8 @@ def loop_rollout(design, steps: int, with_valid: bool = False) -> LoopRollout:
         Number of samples.
     with_valid : bool
         Each step's measurement validity is the last row of R (``loop_step``).
+    networked : bool
+        The time-stamped loop (``loop_step(design, networked=True)``).
 
     Returns
     -------
@@ -486,10 +651,10 @@ def loop_rollout(design, steps: int, with_valid: bool = False) -> LoopRollout:
     >>> loop_rollout(pendulum_design(), 2500).size
     1000
     """
-    return LoopRollout(design, steps, with_valid)
+    return LoopRollout(design, steps, with_valid, networked)
 
 
-def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
+def initial_controller_state(design, xhat0=None, W0=None, networked: bool = False) -> np.ndarray:
     """The controller at rest: xi_hat = xhat0, zero filters, W = W0, empty buffers, the predictor's initial state.
 
     The fields of the options are zero: d_hat, started (not started), age, offset.
@@ -501,11 +666,13 @@ def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
         Initial estimate (default the scenario's).
     W0 : array_like, optional
         Initial weights (default the prior).
+    networked : bool
+        The time-stamped controller's state (its estimate's age ``lag`` starts at m_sc, ``uold`` at 0).
 
     Returns
     -------
     numpy.ndarray
-        In ``controller_layout(design)``.
+        In ``controller_layout(design, networked)``.
 
     Examples
     --------
@@ -514,12 +681,14 @@ def initial_controller_state(design, xhat0=None, W0=None) -> np.ndarray:
     >>> controller_layout(d).get(initial_controller_state(d, xhat0=[0.1, 0.0]), "zbuf").tolist()
     [0.1, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1, 0.0]
     """
-    lay = controller_layout(design)
+    lay = controller_layout(design, networked)
     xhat0 = design.xhat0 if xhat0 is None else np.asarray(xhat0, dtype=float)
     W0 = design.prior if W0 is None else np.asarray(W0, dtype=float)
     own = predictor_kind(design.predictor.kind).initial(design, xhat0)
     values = {name: np.zeros(size) for name, size in zip(lay.names, lay.sizes)}
     values.update(xi_hat=xhat0, W=W0, **own)
+    if "lag" in lay.names:
+        values["lag"] = np.array([float(design.timing.m_sc)])
     return lay.pack(**values)
 
 
@@ -565,7 +734,7 @@ def estimate_copies(design) -> np.ndarray:
     return index
 
 
-def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:
+def initial_loop_state(design, x0=None, xhat0=None, W0=None, networked: bool = False) -> np.ndarray:
     """The loop at t = 0: plant at x0, controller at rest, sensor line filled with y(0), actuator line with 0.
 
     With ``timing.startup = "hold"`` the sensor line starts empty instead (``yfilled = 0``, its slots 0): the
@@ -578,11 +747,13 @@ def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:
         The plant's state at t = 0; its first entry fills the sensor line (default ``design.x0``).
     xhat0, W0 : array_like, optional
         The controller's initial estimate and weights, as in ``initial_controller_state``.
+    networked : bool
+        The time-stamped loop's state (lines as long as the bounds, ``uheld`` = 0).
 
     Returns
     -------
     numpy.ndarray
-        In ``loop_layout(design)``.
+        In ``loop_layout(design, networked)``.
 
     Examples
     --------
@@ -594,6 +765,10 @@ def initial_loop_state(design, x0=None, xhat0=None, W0=None) -> np.ndarray:
     x0 = design.x0 if x0 is None else np.asarray(x0, dtype=float)
     tm = design.timing
     fill = x0[0] if tm.startup == "fill" else 0.0
+    if networked:
+        A_sc, A_ca = network_bounds(design)
+        return loop_layout(design, True).pack(x=x0, ctrl=initial_controller_state(design, xhat0, W0, True),
+                                              yline=np.full(A_sc, fill), uline=np.zeros(A_ca), uheld=np.zeros(1))
     extra = {"yfilled": 0.0} if _counts_fill(design) else {}
     return loop_layout(design).pack(
         x=x0, ctrl=initial_controller_state(design, xhat0, W0), yline=np.full(tm.m_sc, fill),

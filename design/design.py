@@ -16,6 +16,7 @@ from .extended_observer import ExtendedObserverGains, design_extended_observer
 from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
 from .input_file import read_input_text
 from .layout import weight_layout
+from .network_settings import NetworkSettings
 from .observer import ObserverGains, design_observer
 from .plant import Plant
 from .plant_source import is_file_source, plant_from_settings, relative_source, resolve_source
@@ -46,7 +47,10 @@ _SECTIONS = {
     "controller": ControllerSettings,
     "reference": ReferenceSettings,
     "scenario": ScenarioSettings,
+    "network": NetworkSettings,
 }
+_OPTIONAL = ("scenario", "network")
+"""Sections a design may leave out; ``[network]`` left out is absent (``Design.network`` None), not defaulted."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,8 @@ class Design:
         Section ``[reference]``: y_d(t).
     scenario : ScenarioSettings
         Section ``[scenario]``: the default run and the certified initial ball.
+    network : NetworkSettings, optional
+        Section ``[network]``: bounded time-varying delays and packet loss (None: constant delays, no loss).
 
     Examples
     --------
@@ -101,6 +107,7 @@ class Design:
     controller: ControllerSettings
     reference: ReferenceSettings
     scenario: ScenarioSettings
+    network: NetworkSettings | None = None
 
     def __post_init__(self):
         n = len(self.plant_settings.omega_lo)
@@ -150,6 +157,11 @@ class Design:
             )
         if obs.estimates_disturbance:
             self.eso  # the pole placement raises a ValueError naming observer.poles when it fails
+        if self.network is not None:
+            self.network.bound_samples(self.timing)  # multiples of h, at least the nominal delays
+            if self.timing.startup != "fill":
+                raise ValueError(f"network: needs timing.startup = 'fill' (startup is {self.timing.startup!r}); the "
+                                 "time-stamped loop starts with the sensor line filled")
 
     # construction ----------------------------------------------------------------------------------
     @classmethod
@@ -174,11 +186,14 @@ class Design:
         if unknown:
             raise ValueError(f"{source}: unknown section(s) {unknown!r}; known: {list(_SECTIONS)!r}"
                              + renamed_hint(unknown))
-        missing = [s for s in _SECTIONS if s not in data and s not in ("scenario",)]
+        missing = [s for s in _SECTIONS if s not in data and s not in _OPTIONAL]
         if missing:
             raise ValueError(f"{source}: missing section(s) {missing!r}")
         parts = {}
         for section, klass in _SECTIONS.items():
+            if section == "network" and data.get(section) is None:
+                parts[section] = None
+                continue
             value = data.get(section, {})
             if not isinstance(value, dict):
                 raise ValueError(f"{source}: section [{section}] must be a table, got {value!r}")
@@ -196,6 +211,7 @@ class Design:
             controller=parts["controller"],
             reference=parts["reference"],
             scenario=parts["scenario"],
+            network=parts["network"],
         )
 
     def to_dict(self) -> dict:
@@ -207,7 +223,9 @@ class Design:
         """
         out = dict(format=DESIGN_FORMAT)
         for section, attr in zip(_SECTIONS, (f.name for f in fields(self))):
-            out[section] = getattr(self, attr).to_dict()
+            value = getattr(self, attr)
+            if value is not None:  # a design without [network] writes (and hashes) no such table
+                out[section] = value.to_dict()
         return out
 
     def with_(self, **changes) -> "Design":
@@ -216,7 +234,8 @@ class Design:
         Parameters
         ----------
         **changes : dict
-            Section name -> the keys to replace (``observer={"poles": [...]}`` replaces the whole section).
+            Section name -> the keys to replace (``observer={"poles": [...]}`` replaces the whole section);
+            ``network=None`` removes the ``[network]`` table.
 
         Returns
         -------
@@ -228,7 +247,10 @@ class Design:
             if section not in _SECTIONS:
                 raise ValueError(f"design: unknown section {section!r}{renamed_hint([section])}; "
                                  f"known: {list(_SECTIONS)!r}")
-            data[section] = _SECTIONS[section].merged(data[section], value)
+            if section == "network" and value is None:
+                data.pop(section, None)
+                continue
+            data[section] = _SECTIONS[section].merged(data.get(section, {}), value)
         return Design.from_dict(data)
 
     # derived parts ---------------------------------------------------------------------------------

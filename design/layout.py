@@ -21,6 +21,10 @@ name          length                 meaning at the start of step k
                                      saturating at settle/h + 1 (``timing.settle > 0``)
 ``offset``    n (option)             the shaped reference's offset o
                                      (``controller.shaping_poles``)
+``uold``      A_sc - m_sc (option)   older controls [u_{k-M-1}, ..., u_{k-A_sc-m_ca}]
+                                     (time-varying sensor delay, bound A_sc samples)
+``lag``       1 (option)             age of xi_hat in samples: it estimates
+                                     x(t_k - lag h) (with ``uold``)
 (predictor)   (its own)              the fields the predictor kind declares
                                      (``design.predictors``), e.g. the classic Smith
                                      predictor's ``zbuf`` = [z_k, z_{k-1}, ..., z_{k-M}],
@@ -33,7 +37,9 @@ too, ``W_g`` (l, g_hat = g_c + W_g^T Phi); l is the number of RBF centres.
 Loop state (``loop_state_layout``): ``x`` (plant, n), ``ctrl`` (the controller state above),
 ``yline`` (m_sc, sensor-to-controller line [y_{k-1}, ..., y_{k-m_sc}]), ``uline`` (m_ca,
 controller-to-actuator line [u_{k-1}, ..., u_{k-m_ca}]) and, with ``timing.startup = "hold"`` and m_sc > 0,
-``yfilled`` (1: how many samples the sensor line holds, saturating at m_sc; the line starts empty).
+``yfilled`` (1: how many samples the sensor line holds, saturating at m_sc; the line starts empty). The
+time-stamped loop (``networked=True``) sizes the lines by the delay bounds and keeps ``uheld`` (1: the input
+the actuator applies until a newer control arrives).
 
 Extra output of one controller step (``aux_layout``) and diagnostics of one loop step
 (``diag_layout``): what the step reports besides its next state.
@@ -256,7 +262,7 @@ class Layout:
 
 def controller_state_layout(n: int, p: int, M: int, predictor_fields=(), *, filter_states: bool = True,
                             disturbance: bool = False, started: bool = False, age: bool = False,
-                            offset: bool = False) -> Layout:
+                            offset: bool = False, older_inputs: int = 0) -> Layout:
     """The controller state of the module docstring.
 
     Parameters
@@ -273,6 +279,10 @@ def controller_state_layout(n: int, p: int, M: int, predictor_fields=(), *, filt
         Keep the filter states ``zeta`` (the adaptation law ``"observer_error"``).
     disturbance, started, age, offset : bool
         Keep the fields ``d_hat``, ``started``, ``age`` and ``offset``.
+    older_inputs : int
+        With time-varying sensor delays (bound A_sc > m_sc samples): A_sc - m_sc, the length of ``uold`` (the
+        controls before the horizon, [u_{k-M-1}, ..., u_{k-A_sc-m_ca}]), kept with ``lag``, the age of the
+        observer's estimate in samples. 0: neither field.
 
     Returns
     -------
@@ -287,12 +297,14 @@ def controller_state_layout(n: int, p: int, M: int, predictor_fields=(), *, filt
     """
     fields = [("xi_hat", n), ("d_hat", 1 if disturbance else None), ("zeta", (n - 1) * p if filter_states else None),
               ("W", p), ("ubuf", M), ("started", 1 if started else None), ("age", 1 if age else None),
-              ("offset", n if offset else None), *predictor_fields]
+              ("offset", n if offset else None), ("uold", older_inputs or None), ("lag", 1 if older_inputs else None),
+              *predictor_fields]
     fields = [(name, size) for name, size in fields if size is not None]
     return Layout(tuple(name for name, _ in fields), tuple(size for _, size in fields))
 
 
-def loop_state_layout(n: int, controller: Layout, m_sc: int, m_ca: int, filled_count: bool = False) -> Layout:
+def loop_state_layout(n: int, controller: Layout, m_sc: int, m_ca: int, filled_count: bool = False,
+                      held_input: bool = False) -> Layout:
     """The loop state: plant ``x``, controller ``ctrl``, sensor line ``yline``, actuator line ``uline``.
 
     Parameters
@@ -302,9 +314,12 @@ def loop_state_layout(n: int, controller: Layout, m_sc: int, m_ca: int, filled_c
     controller : Layout
         The controller state's layout.
     m_sc, m_ca : int
-        The sensor-to-controller and controller-to-actuator delays in samples (the lengths of the lines).
+        The sensor-to-controller and controller-to-actuator delays in samples (the lengths of the lines; with a
+        time-varying network, their bounds).
     filled_count : bool
         Keep ``yfilled``, the number of samples in the sensor line (it starts empty).
+    held_input : bool
+        Keep ``uheld``, the input the actuator applies until a newer control arrives (time-stamped network).
 
     Returns
     -------
@@ -318,6 +333,9 @@ def loop_state_layout(n: int, controller: Layout, m_sc: int, m_ca: int, filled_c
     names, sizes = ["x", "ctrl", "yline", "uline"], [n, controller.size, m_sc, m_ca]
     if filled_count:
         names.append("yfilled")
+        sizes.append(1)
+    if held_input:
+        names.append("uheld")
         sizes.append(1)
     return Layout(tuple(names), tuple(sizes))
 

@@ -4,7 +4,9 @@ The delays are exact: T_sc = m_sc h and T_ca = m_ca h, the sensor-to-controller 
 controller-to-actuator lines are shift registers of m_sc and m_ca samples inside the loop state
 (``design.loop_layout``), and the actuator holds each applied input over one period (zero-order hold,
 RK4 over h in ``design.plant_step``). A measurement may be dropped (``simulate(..., valid=...)``); with
-``timing.startup = "hold"`` none arrives before step m_sc (the sensor line starts empty).
+``timing.startup = "hold"`` none arrives before step m_sc (the sensor line starts empty). A design with a
+``[network]`` table (or ``simulate(..., network=...)``) runs the time-stamped loop instead: per-packet delays up
+to a bound and lost packets, drawn by ``simulation.network`` (empirical; the certificate covers constant delays).
 ``simulate`` evaluates that loop either with CasADi's virtual machine (``backend="vm"``, the
 design's ``loop_rollout``) or as compiled C (``backend="compiled"``, ``simulation.compiled``).
 """
@@ -68,6 +70,8 @@ class Trajectory:
         Controller states before each step.
     valid : (N,) array, optional
         The validity sequence the run was given (None: every measurement that reached the controller).
+    network : NetworkRealisation, optional
+        The drawn network of a time-stamped run (None: constant delays).
 
     Examples
     --------
@@ -95,6 +99,7 @@ class Trajectory:
     wall_time: float
     ctrl: np.ndarray | None = None
     valid: np.ndarray | None = None
+    network: object = None
 
     @property
     def m(self) -> int:
@@ -159,11 +164,15 @@ def error_norms(diff: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(e), e, np.inf)
 
 
-def _rollout(design, N, backend, with_states=True, with_valid=False):
+def _rollout(design, N, backend, with_states=True, with_valid=False, networked=False):
     if backend == "vm":
-        return loop_rollout(design, N, with_valid)
+        return loop_rollout(design, N, with_valid, networked)
     if backend == "compiled":
         from .compiled import CompiledLoop, compiled_rollout
+
+        if networked:
+            loop = CompiledLoop(design, step=loop_step(design, networked=True), key="network")
+            return lambda state0, R, D: loop.run(state0, R, D, with_states)
 
         if not with_valid:
             return compiled_rollout(design, N, with_states=with_states)
@@ -182,8 +191,25 @@ def _valid_samples(valid, N: int) -> np.ndarray:
     return v
 
 
+def _network_realisation(design, network, N: int):
+    """The realisation a run uses: given, drawn from a model or from the design's ``[network]``, or None."""
+    from .network import NetworkModel, NetworkRealisation
+
+    if network is None:
+        if design.network is None:
+            return None
+        network = NetworkModel.from_design(design)
+    if isinstance(network, NetworkModel):
+        network = network.realise(N, design.scenario.seed)
+    if not isinstance(network, NetworkRealisation):
+        raise ValueError(f"network = {network!r}: must be a NetworkModel or a NetworkRealisation")
+    network.check(design, N)
+    return network
+
+
 def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturbance=None, *,
-             reference=None, return_states: bool = False, backend: str = "vm", valid=None) -> Trajectory:
+             reference=None, return_states: bool = False, backend: str = "vm", valid=None,
+             network=None) -> Trajectory:
     """Run the networked loop of ``design`` from ``x0`` for ``t_final`` seconds.
 
     Parameters
@@ -206,6 +232,10 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         valid[k] = 0 drops the measurement of controller step k (the observer runs open loop). Default: every
         measurement arrives (with ``timing.startup = "hold"`` none arrives before step m_sc, whatever
         ``valid`` says).
+    network : NetworkRealisation or NetworkModel, optional
+        Run the time-stamped loop over this network (a model is realised with ``scenario.seed``). Default: the
+        design's ``[network]`` if it has one, else constant delays. Not together with ``valid`` (a realisation's
+        ``sensor_new`` is its validity).
 
     Returns
     -------
@@ -220,6 +250,9 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     >>> dropped = simulate(pendulum_design(), t_final=0.2, valid=np.arange(200) % 10 != 9)
     >>> bool(np.all(dropped.y_tilde[59::10] == 0.0))
     True
+    >>> lossy = simulate(pendulum_design().with_(network={"T_sc_max": 0.06, "ca_loss": 0.1}), t_final=0.2)
+    >>> lossy.network.steps, bool(np.all(np.isfinite(lossy.x)))
+    (200, True)
     """
     T_ca, n = design.timing.actuator_delay, design.n
     t_final = design.scenario.t_final if t_final is None else float(t_final)
@@ -241,12 +274,17 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         raise ValueError(f"disturbance has shape {D.shape}; need ({N},) samples for t_final = {t_final}")
     if not np.all(np.isfinite(D)):
         raise ValueError("disturbance: samples must be finite (no NaN or inf)")
+    net = _network_realisation(design, network, N)
+    if net is not None and valid is not None:
+        raise ValueError("valid: not with a network (the realisation's sensor_new says which measurements arrive)")
     if valid is not None:
         valid = _valid_samples(valid, N)
         R = np.vstack([R, valid[None, :]])
-    state0 = initial_loop_state(design, x0, xhat0)
+    if net is not None:
+        R = np.vstack([R, net.rows()])
+    state0 = initial_loop_state(design, x0, xhat0, networked=net is not None)
     # building/loading is not part of the run's time
-    rollout = _rollout(design, N, backend, return_states, valid is not None)
+    rollout = _rollout(design, N, backend, return_states, valid is not None, net is not None)
     start = time.perf_counter()
     S, G = rollout(state0, R, D[None, :])
     wall = time.perf_counter() - start
@@ -255,8 +293,8 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     ctrl = None
     if return_states:
         before = np.hstack([state0[:, None], S[:, :-1]]).T
-        ctrl = loop_layout(design).get(before, "ctrl")
-        assert ctrl.shape[1] == controller_layout(design).size
+        ctrl = loop_layout(design, net is not None).get(before, "ctrl")
+        assert ctrl.shape[1] == controller_layout(design, net is not None).size
     return Trajectory(
         design_hash=design.hash,
         kind=design.predictor.kind,
@@ -276,6 +314,7 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         wall_time=wall,
         ctrl=ctrl,
         valid=valid,
+        network=net,
     )
 
 
