@@ -11,7 +11,8 @@ The public API, by concept:
   ``reference_shaping``, the models ``NNModel``, ``TrueModel``, ``regressor`` and the integrator ``rk4``;
 - predictors: ``PredictorKind``, ``PredictorStep`` and the registry functions;
 - the loop as CasADi Functions: ``controller_step``, ``plant_step``, ``loop_step``, ``loop_rollout``
-  (``LoopRollout``) and their states ``initial_controller_state``, ``initial_loop_state``;
+  (``LoopRollout``) and their states ``initial_controller_state``, ``initial_loop_state``; the delay bounds of
+  the time-stamped loop of a ``[network]`` table (``NetworkSettings``), ``network_bounds``;
 - state layouts: ``Layout``, ``controller_layout``, ``loop_layout``, ``weight_layout``, ``aux_layout``,
   ``diag_layout``;
 - signals: ``Disturbance``.
@@ -35,6 +36,7 @@ from .closed_loop import (
     loop_layout,
     loop_rollout,
     loop_step,
+    network_bounds,
     plant_step,
 )
 from .design import Design, load_design, save_design
@@ -132,6 +134,7 @@ __all__ = [
     "loop_step",
     "loop_rollout",
     "LoopRollout",
+    "network_bounds",
     "initial_controller_state",
     "estimate_copies",
     "initial_loop_state",

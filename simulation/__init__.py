@@ -6,6 +6,8 @@ One concept per module:
   zero-order hold), ``tracking_metrics``;
 - ``compiled``: the same loop as gcc-compiled C (CasADi-generated loop step driven by a C loop,
   cached by design hash);
+- ``network``: seeded network models (bounded time-varying delays, Bernoulli and Gilbert-Elliott loss on each
+  channel, ``NetworkModel``) and their realisations (``NetworkRealisation``), run by ``simulate(..., network=)``;
 - ``scenario``: seeded scenarios built from a design's ``[scenario]`` (``Scenario``, ``named_scenario``);
 - ``baselines``: every baseline of one design on one scenario (the delay-free ideal and the
   registered baseline predictor kinds);
@@ -29,6 +31,15 @@ from .crosscheck import CrossCheck, cvodes_plant_step
 from .engine import Engine, task_seeds
 from .lqr_baseline import TUNED_Q, LQRSmith, lqr_smith, simulate_lqr_smith
 from .monte_carlo import MonteCarloRadius, MonteCarloResult, validate_monte_carlo
+from .network import (
+    BernoulliLoss,
+    BoundedDelay,
+    Channel,
+    GilbertElliottLoss,
+    NetworkModel,
+    NetworkRealisation,
+    newest_packets,
+)
 from .networked import BACKENDS, Trajectory, error_norms, simulate, simulate_scenario, tracking_metrics
 from .report import (
     MethodComparison,
@@ -52,6 +63,14 @@ __all__ = [
     "tracking_metrics",
     "error_norms",
     "BACKENDS",
+    # the network: delays, loss, realisations
+    "NetworkModel",
+    "NetworkRealisation",
+    "Channel",
+    "BoundedDelay",
+    "BernoulliLoss",
+    "GilbertElliottLoss",
+    "newest_packets",
     # scenarios
     "Scenario",
     "scenario_from_design",

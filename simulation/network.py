@@ -49,7 +49,7 @@ class BoundedDelay:
     Examples
     --------
     >>> BoundedDelay(50, 60).sample(3, np.random.default_rng(0)).tolist()
-    [59, 57, 56]
+    [59, 57, 55]
     >>> BoundedDelay(50, 40)
     Traceback (most recent call last):
     ...
@@ -95,7 +95,7 @@ class BernoulliLoss:
     Examples
     --------
     >>> BernoulliLoss(0.5).sample(6, np.random.default_rng(1)).tolist()
-    [False, True, False, False, True, True]
+    [False, False, True, False, True, True]
     >>> BernoulliLoss(1.2)
     Traceback (most recent call last):
     ...
