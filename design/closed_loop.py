@@ -41,6 +41,12 @@ perfect model and a perfect estimate the observer reproduces the plant's RK4 ste
 
 The loop (``loop_step``) has a sensor line of m_sc samples and an actuator line of m_ca samples. With
 ``startup = "hold"`` the sensor line starts empty: the first m_sc controller steps get valid = 0.
+
+The time-stamped loop (``networked=True``, a design's ``[network]`` table; docs/theory.md §13) takes per step the
+age a of the newest measurement and of the newest control and whether each is new. Its controller keeps the age
+``lag`` of its estimate; the estimate is carried up to a new measurement's time stamp, the prediction runs over
+a + m_ca samples, and without a new measurement the estimate waits until its age reaches the bound. The actuator
+holds its last input until a newer control arrives.
 """
 from __future__ import annotations
 

@@ -79,6 +79,8 @@ def covered_by_proof(design) -> Check:
     >>> check = covered_by_proof(d.with_(predictor={"kind": "smith"}))
     >>> check.passed, check.value
     (False, 1.0)
+    >>> covered_by_proof(d.with_(network={"sc_loss": 0.1})).passed, covered_by_proof(d.with_(network={})).passed
+    (False, True)
     """
     reasons = []
     kind = predictor_kind(design.predictor.kind)
@@ -93,6 +95,16 @@ def covered_by_proof(design) -> Check:
         if getattr(part, name) != covered:
             reasons.append(f"{part.section}.{name} = {getattr(part, name)!r}: {why} (covered only at {covered!r})")
     # unequal constant delays are covered: the theorems hold with the horizon M h = T_sc + T_ca (docs/theory.md §4)
+    net = design.network
+    if net is not None:
+        tm = design.timing
+        if net.bound_samples(tm) != (tm.m_sc, tm.m_ca):
+            reasons.append(f"network.T_sc_max/T_ca_max = {net.T_sc_max!r}/{net.T_ca_max!r}: time-varying delays (and "
+                           "the time-stamped controller that follows them) are not in the theorems, which assume "
+                           "constant delays (empirical only, bench/network.py)")
+        if net.lossy:
+            reasons.append(f"network.sc_loss/ca_loss = {net.sc_loss!r}/{net.ca_loss!r}: packet loss is not in the "
+                           "theorems (empirical only, bench/network.py)")
     for attr, known in KNOWN_FIELDS.items():
         part = getattr(design, attr)
         for f in fields(part):
