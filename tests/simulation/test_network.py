@@ -174,3 +174,15 @@ def test_the_network_table_round_trips_and_leaves_other_files_alone(design, tmp_
                                            burst=3.0)
     plain = load_design(save_design(design, tmp_path / "plain.toml"))
     assert plain.network is None and "[network]" not in (tmp_path / "plain.toml").read_text()
+
+
+def test_the_compiled_time_stamped_loop_is_the_python_loop(design):
+    # CasADi's C of the time-stamped loop step (controller with the age input, both channels, plant), built by
+    # gcc, against the virtual machine on a jittered, lossy realisation
+    small = design.with_(timing={"T": 0.01}, predictor={"block": 10},
+                         network={"T_sc_max": 0.014, "T_ca_max": 0.013, "sc_loss": 0.2, "ca_loss": 0.2,
+                                  "loss_model": "gilbert_elliott", "burst": 2.0})
+    vm = simulate(small, t_final=T_FINAL)
+    c = simulate(small, t_final=T_FINAL, backend="compiled")
+    assert len(set(vm.network.sensor_age[vm.network.sensor_new])) == 5 and vm.network.actuator_loss > 0.1
+    assert np.array_equal(vm.x, c.x) and np.array_equal(vm.u, c.u) and np.array_equal(vm.x_p, c.x_p)
