@@ -698,7 +698,7 @@ def initial_controller_state(design, xhat0=None, W0=None, networked: bool = Fals
     return lay.pack(**values)
 
 
-def estimate_copies(design) -> np.ndarray:
+def estimate_copies(design, networked: bool = False) -> np.ndarray:
     """Where the controller state at rest copies the initial estimate: the entries ``xhat0`` sets.
 
     ``initial_controller_state(design, xhat0)`` is ``initial_controller_state(design, 0)`` with entry j
@@ -709,6 +709,8 @@ def estimate_copies(design) -> np.ndarray:
     Parameters
     ----------
     design : Design
+    networked : bool
+        The time-stamped controller's state (``initial_controller_state(..., networked=True)``).
 
     Returns
     -------
@@ -724,17 +726,17 @@ def estimate_copies(design) -> np.ndarray:
     ([0, 1], [0, 1, 0, 1, 0, 1])
     """
     n = design.n
-    base = initial_controller_state(design, np.zeros(n))
+    base = initial_controller_state(design, np.zeros(n), networked=networked)
     index = np.full(base.size, -1)
     for i in range(n):
-        changed = initial_controller_state(design, np.eye(n)[i]) != base
+        changed = initial_controller_state(design, np.eye(n)[i], networked=networked) != base
         if np.any(changed & (index >= 0)):
             raise ValueError(f"predictor.kind = {design.predictor.kind!r}: a state entry at rest depends on more "
                              "than one entry of xhat0, so it is not a copy of the estimate")
         index[changed] = i
     probe = np.linspace(0.3, 0.7, n) + np.pi  # any estimate: the table must reproduce it exactly
     rebuilt = np.where(index >= 0, probe[np.maximum(index, 0)], base)
-    if not np.array_equal(rebuilt, initial_controller_state(design, probe)):
+    if not np.array_equal(rebuilt, initial_controller_state(design, probe, networked=networked)):
         raise ValueError(f"predictor.kind = {design.predictor.kind!r}: its state at rest is not a copy of xhat0 "
                          "entry by entry")
     return index

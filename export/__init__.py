@@ -19,7 +19,7 @@ The layer sits above ``ncskit.simulation``: it may use design, verification and 
 only the command line uses it.
 """
 from .c_export import (EXPORT_FILES, HOST_TEMPLATES, REAL_TYPES, ExportResult, export_c, export_file_names,
-                       generated_controller_function, measurement_range)
+                       exported_networked, generated_controller_function, measurement_range)
 from .cortex_m import CortexMFigures, measure_cortex_m, toolchain_problem
 from .digest import CertificateDigest, certificate_digest
 from .initial_state import InitialStateData, initial_state_data
@@ -48,6 +48,7 @@ __all__ = [
     "REAL_TYPES",
     "FLOAT_ACCURACY",
     "generated_controller_function",
+    "exported_networked",
     "CertificateDigest",
     "certificate_digest",
     "InitialStateData",

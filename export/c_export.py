@@ -37,6 +37,11 @@ Semantics of the wrapper (``ncs_controller.c``):
   rejected the same way (``NCS_ERR_NONFINITE``).
 - ``ncs_step_dropped`` runs the step with ``valid = 0``: the innovation and the adaptation are gated off and the
   predictor runs open loop; it returns ``NCS_DROPPED`` (> 0, a control was computed).
+- ``ncs_step_aged(state, y_m, age, ref, &u)`` takes the age (samples) of the newest measurement, its time stamp:
+  for a design whose ``[network]`` lets the sensor delay vary (``exported_networked``) the generated step is the
+  time-stamped controller (``controller_step(design, networked=True)``), which predicts over age + m_ca samples;
+  otherwise the age must be m_sc. An age outside [``NCS_AGE_MIN``, ``NCS_AGE_MAX``] is ``NCS_ERR_AGE`` (state
+  untouched). ``ncs_step`` and ``ncs_step_ex`` are the step at the nominal age m_sc.
 - No dynamic allocation and no mutable file-scope data; the CasADi work arrays are sized at generation time and
   live on the stack of ``ncs_step_ex``, so distinct ``ncs_state`` objects may be stepped concurrently.
 - The state is double-buffered in ``ncs_state``: a step writes the other buffer and switches to it only when the
@@ -60,7 +65,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from ncskit.design import aux_layout, controller_layout, controller_step, plant_step
+from ncskit.design import aux_layout, controller_layout, controller_step, network_bounds, plant_step
 from ncskit.design.budget import check_code
 from ncskit.design.codegen import C_REAL_TYPES
 
@@ -78,7 +83,7 @@ from .static_checks import static_checks_text
 from .targets import target as get_target
 
 __all__ = ["EXPORT_FILES", "GENERATED_FILES", "HOST_TEMPLATES", "REAL_TYPES", "ExportResult", "export_c",
-           "export_file_names", "generated_controller_function", "measurement_range"]
+           "export_file_names", "generated_controller_function", "measurement_range", "exported_networked"]
 
 REAL_TYPES = C_REAL_TYPES
 """``casadi_real`` of an exported controller."""
@@ -146,13 +151,39 @@ def measurement_range(design) -> tuple[float, float]:
     return float(ps.omega_lo[0]), float(ps.omega_hi[0])
 
 
-def _renamed(fun: ca.Function, prefix: str, cse: bool) -> ca.Function:
-    """``fun`` under the export's prefix (``ncs_controller_step`` -> ``<prefix>_controller_step``), optionally CSE'd."""
-    name = apply_prefix(fun.name(), prefix)
+def _renamed(fun: ca.Function, prefix: str, cse: bool, base: str | None = None) -> ca.Function:
+    """``fun`` under the export's prefix (``ncs_controller_step`` -> ``<prefix>_controller_step``), optionally CSE'd.
+
+    ``base`` replaces the Function's own name before the prefix is applied."""
+    name = apply_prefix(fun.name() if base is None else base, prefix)
     if not cse and name == fun.name():
         return fun
     ins = fun.sx_in()
     return ca.Function(name, ins, fun.call(ins), fun.name_in(), fun.name_out(), {"cse": True} if cse else {})
+
+
+def exported_networked(design) -> bool:
+    """The export is the time-stamped controller: the design's ``[network]`` lets the sensor delay vary.
+
+    Its generated step takes the measurement's age (``controller_step(design, networked=True)``) and the wrapper
+    has ``ncs_step_aged``; any other design (loss only, actuator jitter only) needs no age, as the actuator holds
+    its input by itself and a lost measurement is ``ncs_step_dropped``.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> exported_networked(pendulum_design()), exported_networked(pendulum_design().with_(network={"T_sc_max": 0.06}))
+    (False, True)
+    """
+    return network_bounds(design)[0] > design.timing.m_sc
 
 
 def generated_controller_function(design, cse: bool = True, real: str = "double",
@@ -173,7 +204,9 @@ def generated_controller_function(design, cse: bool = True, real: str = "double"
     -------
     casadi.Function
         ``<prefix>_controller_step(y_m, ref, valid, state) -> (u, state_next, aux)``, the graph of
-        ``controller_step(design, real)``.
+        ``controller_step(design, real)``; for a time-varying sensor delay (``exported_networked``) the
+        time-stamped step ``(y_m, ref, valid, age, state) -> ...`` of ``controller_step(design, real,
+        networked=True)``.
 
     Examples
     --------
@@ -182,7 +215,8 @@ def generated_controller_function(design, cse: bool = True, real: str = "double"
     >>> fun.name(), fun.name_out()
     ('pend_controller_step', ['u', 'state_next', 'aux'])
     """
-    return _renamed(controller_step(design, real=real), prefix, cse)
+    step = controller_step(design, real=real, networked=exported_networked(design))
+    return _renamed(step, prefix, cse, "ncs_controller_step")
 
 
 @dataclass(frozen=True)
@@ -374,10 +408,11 @@ def render_bundle(design, fun: ca.Function, real: str, digest: CertificateDigest
     True
     """
     tgt = get_target(target)
-    lay = controller_layout(design)
-    assert fun.nnz_in(3) == lay.size and fun.nnz_out(1) == lay.size
+    networked = exported_networked(design)
+    lay = controller_layout(design, networked)
+    assert fun.nnz_in(fun.n_in() - 1) == lay.size and fun.nnz_out(1) == lay.size
     fresh = fresh_state_ranges(fun)
-    initial = initial_state_data(design)
+    initial = initial_state_data(design, networked)
     rsize = 4 if real == "float" else 8
     n_aux = aux_layout(design.n).size
     work = (max(1, fun.sz_w()) + n_aux + 3) * rsize + (fun.sz_arg() + fun.sz_res()) * 8 \
@@ -412,6 +447,10 @@ def render_bundle(design, fun: ca.Function, real: str, digest: CertificateDigest
             "ESTIMATE_COPIES": _estimate_copy_rows(initial.estimate_copies),
             "FRESH_RANGES": ", ".join(f"{{{a}, {b}}}" for a, b in fresh) or "{0, 0}",
             "N_FRESH_RANGES": len(fresh),
+            # the time-stamped step takes the age before the state; the constant-delay step has no age input
+            "STATE_ARGS": "arg[3] = &age_in;\n    arg[4] = NCS_STATE_X(state);" if networked
+                          else "(void)age_in; /* constant delays: the step has no age input */\n"
+                               "    arg[3] = NCS_STATE_X(state);",
         },
         "main.c": {"DESIGN_HASH": design.hash},
         "Makefile": {"DESIGN_HASH12": hash12, "TARGET_RULES": rendered.get(tgt.makefile_rules, ""),

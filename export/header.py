@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ncskit.design.closed_loop import network_bounds
 from ncskit.design.predictors import rollout_blocks
 
 from .c_syntax import c_array, c_define, c_identifier, c_number, c_string
@@ -82,6 +83,9 @@ def settings_defines(design) -> list[str]:
         c_define("NCS_M", m, "one-way delay in samples, T = m h"),
         c_define("NCS_M_SC", design.timing.m_sc, "sensor-to-controller delay in samples"),
         c_define("NCS_M_CA", design.timing.m_ca, "controller-to-actuator delay in samples"),
+        c_define("NCS_AGE_MIN", design.timing.m_sc, "smallest measurement age ncs_step_aged accepts [samples]"),
+        c_define("NCS_AGE_MAX", network_bounds(design)[0], "largest measurement age ncs_step_aged accepts (the "
+                 "bound of [network], else the nominal delay)"),
         c_define("NCS_STARTUP_HOLD", "1" if design.timing.startup == "hold" else "0",
                  "the sensor line starts empty: no measurement before step NCS_M_SC"),
         c_define("NCS_H", c_number(design.timing.h), "sampling period [s]"),

@@ -69,12 +69,14 @@ class InitialStateData:
         return state
 
 
-def initial_state_data(design) -> InitialStateData:
+def initial_state_data(design, networked: bool = False) -> InitialStateData:
     """Read the initial controller state of ``design`` as constants plus copies of the estimate.
 
     Parameters
     ----------
     design : Design
+    networked : bool
+        The time-stamped controller's state (``exported_networked``).
 
     Returns
     -------
@@ -93,9 +95,9 @@ def initial_state_data(design) -> InitialStateData:
     >>> initial_state_data(pendulum_design()).estimate_copies
     ((0, 0, 2),)
     """
-    base = np.asarray(initial_controller_state(design), dtype=float)
+    base = np.asarray(initial_controller_state(design, networked=networked), dtype=float)
     try:
-        index = estimate_copies(design)
+        index = estimate_copies(design, networked)
     except ValueError as exc:
         raise ValueError(f"export-c: {exc}; ncs_init_estimate cannot reproduce it") from None
     n = design.n
