@@ -190,6 +190,9 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
         raise ValueError(f"threads = {threads!r}: need an integer >= 1")
     if backend not in ("compiled", "vm"):
         raise ValueError(f"backend = {backend!r}: must be 'compiled' or 'vm'")
+    if design.network is not None:  # its runs are the constant-delay loop: say so rather than ignore the table
+        raise ValueError("design: the Monte Carlo runs constant delays, not the [network] table; run its network "
+                         "with simulate(design, network=...), or drop it with design.with_(network=None)")
     if engine is None:
         engine = Engine(client=client) if client is not None else Engine(workers=int(processes))
     runs, batch = int(runs), int(batch)

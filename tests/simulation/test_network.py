@@ -186,3 +186,10 @@ def test_the_compiled_time_stamped_loop_is_the_python_loop(design):
     c = simulate(small, t_final=T_FINAL, backend="compiled")
     assert len(set(vm.network.sensor_age[vm.network.sensor_new])) == 5 and vm.network.actuator_loss > 0.1
     assert np.array_equal(vm.x, c.x) and np.array_equal(vm.u, c.u) and np.array_equal(vm.x_p, c.x_p)
+
+
+def test_the_monte_carlo_refuses_a_network_it_would_not_simulate(design):
+    from ncskit.simulation.monte_carlo import monte_carlo
+
+    with pytest.raises(ValueError, match=r"\[network\]"):
+        monte_carlo(design.with_(network={"sc_loss": 0.1}), 2, t_final=0.1, backend="vm", progress=False)
