@@ -726,17 +726,23 @@ def estimate_copies(design, networked: bool = False) -> np.ndarray:
     ([0, 1], [0, 1, 0, 1, 0, 1])
     """
     n = design.n
-    base = initial_controller_state(design, np.zeros(n), networked=networked)
+    if networked:
+        def at_rest(xhat0):
+            return initial_controller_state(design, xhat0, networked=True)
+    else:
+        def at_rest(xhat0):
+            return initial_controller_state(design, xhat0)
+    base = at_rest(np.zeros(n))
     index = np.full(base.size, -1)
     for i in range(n):
-        changed = initial_controller_state(design, np.eye(n)[i], networked=networked) != base
+        changed = at_rest(np.eye(n)[i]) != base
         if np.any(changed & (index >= 0)):
             raise ValueError(f"predictor.kind = {design.predictor.kind!r}: a state entry at rest depends on more "
                              "than one entry of xhat0, so it is not a copy of the estimate")
         index[changed] = i
     probe = np.linspace(0.3, 0.7, n) + np.pi  # any estimate: the table must reproduce it exactly
     rebuilt = np.where(index >= 0, probe[np.maximum(index, 0)], base)
-    if not np.array_equal(rebuilt, initial_controller_state(design, probe, networked=networked)):
+    if not np.array_equal(rebuilt, at_rest(probe)):
         raise ValueError(f"predictor.kind = {design.predictor.kind!r}: its state at rest is not a copy of xhat0 "
                          "entry by entry")
     return index

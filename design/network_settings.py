@@ -85,10 +85,10 @@ def gilbert_elliott_rates(rate: float, burst: float, name: str = "loss") -> tupl
     if rate == 1.0:
         raise ValueError(f"{name} = 1.0: a Gilbert-Elliott chain with mean burst {burst:g} cannot lose every packet")
     p_gb = rate * p_bg / (1.0 - rate)
-    if p_gb > 1.0:
+    if p_gb > 1.0 + 1e-12:  # (the largest rate, burst / (burst + 1), rounds to just above 1)
         raise ValueError(f"{name} = {rate!r}: with mean burst network.burst = {burst:g} the chain would need "
                          f"p_gb = {p_gb:.6g} > 1 (need {name} <= {burst / (burst + 1):.6g})")
-    return p_gb, p_bg
+    return min(p_gb, 1.0), p_bg
 
 
 @dataclass(frozen=True)

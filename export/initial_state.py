@@ -95,7 +95,8 @@ def initial_state_data(design, networked: bool = False) -> InitialStateData:
     >>> initial_state_data(pendulum_design()).estimate_copies
     ((0, 0, 2),)
     """
-    base = np.asarray(initial_controller_state(design, networked=networked), dtype=float)
+    base = np.asarray(initial_controller_state(design, networked=True) if networked else
+                      initial_controller_state(design), dtype=float)
     try:
         index = estimate_copies(design, networked)
     except ValueError as exc:
