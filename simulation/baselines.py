@@ -78,9 +78,13 @@ def baseline_design(design, label: str):
     >>> from ncskit.design import pendulum_design
     >>> baseline_design(pendulum_design(), "classic Smith").predictor.kind
     'smith'
+    >>> baseline_design(pendulum_design().with_(network={"sc_loss": 0.1}), "delay-free ideal").network is None
+    True
     """
     for name, change in baseline_variants():
         if name == label:
+            if name == IDEAL and design.network is not None:
+                change = {**change, "network": None}  # delay-free: no jitter and no loss either
             return design.with_(**change)
     raise ValueError(f"baseline {label!r}: must be one of {baseline_labels()}")
 

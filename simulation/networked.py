@@ -40,7 +40,9 @@ class Trajectory:
     ``tracking_norm`` is ||x(t_k) - x_d(t_k - T_ca)||. Where an error is defined but the run has
     diverged (a NaN or inf state) it is inf, never NaN, so that no check mistakes it for undefined.
     ``ctrl`` (only with ``return_states=True``) holds the controller state before step k,
-    one row per sample (``design.controller_layout``).
+    one row per sample (``design.controller_layout``). In a time-stamped run (``network``) xi_hat_k estimates
+    x(t_k - lag_k h), the controller state's ``lag`` (m_sc <= lag_k <= the bound), so ``observer_error``, taken
+    against x(t_k - T_sc), also contains that difference of ages.
 
     Parameters
     ----------
