@@ -25,7 +25,8 @@ bounds: the certificate (``ncskit certify``) covers constant delays only. A plot
 line per jitter, one panel per loss model) is written as PNG and PDF to ``--plot DIR`` (default: a new
 temporary directory), never into the repository.
 
-Usage: ``.venv/bin/python bench/network.py [--design FILE] [--seeds N] [--plot DIR] [--quick]``.
+Usage: ``.venv/bin/python bench/network.py [--design FILE] [--seeds N] [--plot DIR] [--quick] [--burst L]
+[--kinds bernoulli,gilbert_elliott] [--jitters 0,0.2]``.
 """
 from __future__ import annotations
 
@@ -87,8 +88,10 @@ def plot(results, directory: Path, nominal: float, title: str) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(KINDS), figsize=(11, 4.2), sharey=True)
-    for ax, kind in zip(axes, KINDS):
+    kinds = [kind for kind in KINDS if any(k == kind for k, _, _ in results)]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), sharey=True, squeeze=False)
+    axes = axes[0]
+    for ax, kind in zip(axes, kinds):
         for jitter in sorted({j for k, _, j in results if k == kind}):
             pts = sorted((p, r) for (k, p, j), (_, r) in results.items() if k == kind and j == jitter)
             ax.plot([100 * p for p, _ in pts], [r for _, r in pts], "o-", label=f"jitter {100 * jitter:g} % of T")
@@ -117,11 +120,18 @@ def main(argv=None) -> int:
     parser.add_argument("--burst", type=float, default=4.0, help="mean Gilbert-Elliott burst length [packets]")
     parser.add_argument("--plot", type=Path, default=None, help="directory for the PNG and PDF (default: a temp dir)")
     parser.add_argument("--quick", action="store_true", help="losses 0, 10, 30 %%, jitters 0, 20 %%, one seed")
+    parser.add_argument("--kinds", default=",".join(KINDS), help="loss models, comma-separated")
+    parser.add_argument("--jitters", default=None, help="jitters (fractions of T), comma-separated")
     args = parser.parse_args(argv)
     design = load_design(args.design)
     losses, jitters, seeds = LOSSES, JITTERS, args.seeds
     if args.quick:
         losses, jitters, seeds = (0.0, 0.1, 0.3), (0.0, 0.2), 1
+    if args.jitters is not None:
+        jitters = tuple(float(j) for j in args.jitters.split(","))
+    kinds = tuple(args.kinds.split(","))
+    if not set(kinds) <= set(KINDS):
+        parser.error(f"--kinds {args.kinds!r}: each must be one of {KINDS}")
     start = time.perf_counter()
     nominal = max_error(design, seeds, args.after)
     print(f"# EMPIRICAL robustness curves (the certificate covers constant delays only); design {args.design} "
@@ -136,12 +146,12 @@ def main(argv=None) -> int:
         print(f"NETWORK kind={kind} loss={loss:g} jitter={jitter:g} max_e={e:.6g} ratio_to_nominal={e / nominal:.4f}",
               flush=True)
 
-    for kind in KINDS:
+    for kind in kinds:
         for jitter in jitters:
             for loss in losses:
                 run(kind, loss, jitter)
-    if not args.quick:
-        for loss in DOUBLING_LOSSES:  # past the grid until the bursty-loss error doubles
+    if not args.quick and "gilbert_elliott" in kinds and 0.0 in jitters:
+        for loss in (p for p in DOUBLING_LOSSES if p <= args.burst / (args.burst + 1)):  # past the grid until the bursty-loss error doubles
             if results[("gilbert_elliott", max(p for k, p, j in results if j == 0.0), 0.0)][1] >= 2.0:
                 break
             run("gilbert_elliott", loss, 0.0)
@@ -149,13 +159,15 @@ def main(argv=None) -> int:
     if r is not None:
         print(f"TARGET bernoulli loss=0.1 jitter=0.2 ratio={r[1]:.4f} bound=1.25 {'met' if r[1] <= 1.25 else 'missed'}")
     ge = [(p, rr) for (k, p, j), (_, rr) in results.items() if k == "gilbert_elliott" and j == 0.0]
-    p2 = doubling_loss(ge)
-    top = max(p for p, _ in ge)
-    if p2 is None:
-        print(f"TARGET gilbert_elliott doubling_loss=>{top:g} bound=0.3 met (the ratio stays below 2 up to "
-              f"{top:g})")
-    else:
-        print(f"TARGET gilbert_elliott doubling_loss={p2:.3f} bound=0.3 {'met' if p2 >= 0.3 else 'missed'}")
+    if ge:
+        p2 = doubling_loss(ge)
+        top = max(p for p, _ in ge)
+        if p2 is None:
+            verdict = "met" if top >= 0.3 else "not reached"
+            print(f"TARGET gilbert_elliott doubling_loss=>{top:g} bound=0.3 {verdict} (the ratio stays below 2 up "
+                  f"to {top:g})")
+        else:
+            print(f"TARGET gilbert_elliott doubling_loss={p2:.3f} bound=0.3 {'met' if p2 >= 0.3 else 'missed'}")
     directory = args.plot if args.plot is not None else Path(tempfile.mkdtemp(prefix="ncskit_network_"))
     for path in plot(results, directory, nominal, f"{Path(args.design).name}, {design.timing.delays_text}"):
         print(f"# plot: {path}")
