@@ -4,7 +4,9 @@ The delays are exact: T_sc = m_sc h and T_ca = m_ca h, the sensor-to-controller 
 controller-to-actuator lines are shift registers of m_sc and m_ca samples inside the loop state
 (``design.loop_layout``), and the actuator holds each applied input over one period (zero-order hold,
 RK4 over h in ``design.plant_step``). A measurement may be dropped (``simulate(..., valid=...)``); with
-``timing.startup = "hold"`` none arrives before step m_sc (the sensor line starts empty).
+``timing.startup = "hold"`` none arrives before step m_sc (the sensor line starts empty). A design with a
+``[network]`` table (or ``simulate(..., network=...)``) runs the time-stamped loop instead: per-packet delays up
+to a bound and lost packets, drawn by ``simulation.network`` (empirical; the certificate covers constant delays).
 ``simulate`` evaluates that loop either with CasADi's virtual machine (``backend="vm"``, the
 design's ``loop_rollout``) or as compiled C (``backend="compiled"``, ``simulation.compiled``).
 """
@@ -38,7 +40,9 @@ class Trajectory:
     ``tracking_norm`` is ||x(t_k) - x_d(t_k - T_ca)||. Where an error is defined but the run has
     diverged (a NaN or inf state) it is inf, never NaN, so that no check mistakes it for undefined.
     ``ctrl`` (only with ``return_states=True``) holds the controller state before step k,
-    one row per sample (``design.controller_layout``).
+    one row per sample (``design.controller_layout``). In a time-stamped run (``network``) xi_hat_k estimates
+    x(t_k - lag_k h), the controller state's ``lag`` (m_sc <= lag_k <= the bound), so ``observer_error``, taken
+    against x(t_k - T_sc), also contains that difference of ages.
 
     Parameters
     ----------
@@ -70,6 +74,8 @@ class Trajectory:
         The validity sequence the run was given (None: every measurement that reached the controller).
     V : (N,) array, optional
         The ``lyapunov`` function given to ``simulate`` along the run (the controller state before each step).
+    network : NetworkRealisation, optional
+        The drawn network of a time-stamped run (None: constant delays).
 
     Examples
     --------
@@ -98,6 +104,7 @@ class Trajectory:
     ctrl: np.ndarray | None = None
     valid: np.ndarray | None = None
     V: np.ndarray | None = None
+    network: object = None
 
     @property
     def m(self) -> int:
@@ -166,11 +173,15 @@ def error_norms(diff: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(e), e, np.inf)
 
 
-def _rollout(design, N, backend, with_states=True, with_valid=False):
+def _rollout(design, N, backend, with_states=True, with_valid=False, networked=False):
     if backend == "vm":
-        return loop_rollout(design, N, with_valid)
+        return loop_rollout(design, N, with_valid, networked)
     if backend == "compiled":
         from .compiled import CompiledLoop, compiled_rollout
+
+        if networked:
+            loop = CompiledLoop(design, step=loop_step(design, networked=True), key="network")
+            return lambda state0, R, D: loop.run(state0, R, D, with_states)
 
         if not with_valid:
             return compiled_rollout(design, N, with_states=with_states)
@@ -189,9 +200,25 @@ def _valid_samples(valid, N: int) -> np.ndarray:
     return v
 
 
+def _network_realisation(design, network, N: int):
+    """The realisation a run uses: given, drawn from a model or from the design's ``[network]``, or None."""
+    from .network import NetworkModel, NetworkRealisation
+
+    if network is None:
+        if design.network is None:
+            return None
+        network = NetworkModel.from_design(design)
+    if isinstance(network, NetworkModel):
+        network = network.realise(N, design.scenario.seed)
+    if not isinstance(network, NetworkRealisation):
+        raise ValueError(f"network = {network!r}: must be a NetworkModel or a NetworkRealisation")
+    network.check(design, N)
+    return network
+
+
 def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturbance=None, *,
              reference=None, return_states: bool = False, backend: str = "vm", valid=None, store=None,
-             lyapunov=None) -> Trajectory:
+             lyapunov=None, network=None) -> Trajectory:
     """Run the networked loop of ``design`` from ``x0`` for ``t_final`` seconds.
 
     Parameters
@@ -221,6 +248,10 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     lyapunov : callable, optional
         ``lyapunov(xi, ctrl) -> (rows,)`` (as ``Certificate.lyapunov``), evaluated on the controller states
         chunk by chunk into ``Trajectory.V``: what a streamed run's validation needs instead of every state.
+    network : NetworkRealisation or NetworkModel, optional
+        Run the time-stamped loop over this network (a model is realised with ``scenario.seed``). Default: the
+        design's ``[network]`` if it has one, else constant delays. Not together with ``valid`` (a realisation's
+        ``sensor_new`` is its validity).
 
     Returns
     -------
@@ -235,6 +266,9 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
     >>> dropped = simulate(pendulum_design(), t_final=0.2, valid=np.arange(200) % 10 != 9)
     >>> bool(np.all(dropped.y_tilde[59::10] == 0.0))
     True
+    >>> lossy = simulate(pendulum_design().with_(network={"T_sc_max": 0.06, "ca_loss": 0.1}), t_final=0.2)
+    >>> lossy.network.steps, bool(np.all(np.isfinite(lossy.x)))
+    (200, True)
     """
     from .stream import MEMORY
 
@@ -266,25 +300,32 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         raise ValueError(f"disturbance has shape {D.shape}; need ({N},) samples for t_final = {t_final}")
     if not np.all(np.isfinite(D)):
         raise ValueError("disturbance: samples must be finite (no NaN or inf)")
+    net = _network_realisation(design, network, N)
+    if net is not None and valid is not None:
+        raise ValueError("valid: not with a network (the realisation's sensor_new says which measurements arrive)")
     if valid is not None:
         valid = _valid_samples(valid, N)
-    state = initial_loop_state(design, x0, xhat0)
+    networked = net is not None
+    state = initial_loop_state(design, x0, xhat0, networked=networked)
     chunk = STREAM_CHUNK if store.streamed else N
     with_states = return_states or lyapunov is not None
     # building/loading is not part of the run's time
-    rollouts = {size: _rollout(design, size, backend, with_states, valid is not None)
+    rollouts = {size: _rollout(design, size, backend, with_states, valid is not None, networked)
                 for size in {min(chunk, N), N % chunk or chunk}}
-    lay, ctrl_lay = diag_layout(n), loop_layout(design)
+    lay, ctrl_lay = diag_layout(n), loop_layout(design, networked)
     fields = {name: store.empty(name, (N, n)) for name in ("x", "xi_hat", "x_p", "x_delayed_ref")}
     fields.update({name: store.empty(name, (N,)) for name in ("u", "u_applied", "y_m", "y_tilde", "W_norm")})
-    ctrl = np.empty((N, controller_layout(design).size)) if return_states else None
+    ctrl = np.empty((N, controller_layout(design, networked).size)) if return_states else None
     V = np.empty(N) if lyapunov is not None else None
+    net_rows = net.rows() if networked else None
     wall = 0.0
     for i in range(0, N, chunk):
         j = min(i + chunk, N)
         R = reference.vector(t[i:j], n)
         if valid is not None:
             R = np.vstack([R, valid[None, i:j]])
+        if networked:
+            R = np.vstack([R, net_rows[:, i:j]])
         start = time.perf_counter()
         S, G = rollouts[j - i](state, R, D[None, i:j])
         wall += time.perf_counter() - start
@@ -315,6 +356,7 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         valid=valid,
         V=V,
         **fields,
+        network=net,
     )
 
 
