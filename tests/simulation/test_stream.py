@@ -99,3 +99,15 @@ def test_cli_streams_a_long_run(tmp_path):
         assert np.array_equal(z["design/x"], held.x) and np.array_equal(z["design/u"], held.u)
         assert z["design/V"].size == held.t.size - held.m_sc
     assert "lyapunov" in text and "no violation" in text
+
+
+def test_streamed_time_stamped_run_equals_the_held_run(tmp_path, monkeypatch):
+    """A design with a [network] table: the network's rows are cut into the same chunks as the reference."""
+    d = pendulum_design().with_(network={"T_sc_max": 0.06, "sc_loss": 0.1, "ca_loss": 0.1})
+    monkeypatch.setattr(networked, "STREAM_CHUNK", 2000)
+    held = simulate(d, t_final=5.0)
+    with DiskStore(tmp_path) as store:
+        streamed = simulate(d, t_final=5.0, store=store)
+        assert held.network is not None and np.array_equal(held.network.rows(), streamed.network.rows())
+        for name in FIELDS:
+            assert np.array_equal(getattr(held, name), getattr(streamed, name)), name
