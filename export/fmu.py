@@ -179,7 +179,10 @@ def fmu_variables(design, digest: CertificateDigest) -> list[FmuVariable]:
     add("steps", "Integer", "output", 0, "steps committed since the start")
     timing, ps, ctl, ad, ref = design.timing, design.plant_settings, design.controller, design.adaptation, \
         design.reference
-    reals = [("h", timing.h, "sampling period [s]"), ("T", timing.T, "one-way network delay [s]"),
+    one_way = [("T", timing.sensor_delay, "one-way network delay [s]")] if timing.m_sc == timing.m_ca else []
+    reals = [("h", timing.h, "sampling period [s]"), *one_way,
+             ("T_sc", timing.sensor_delay, "sensor-to-controller delay [s]"),
+             ("T_ca", timing.actuator_delay, "controller-to-actuator delay [s]"),
              ("u_max", ps.u_max, "actuator saturation |u| <= u_max"), ("b_d", ps.b_d, "disturbance bound"),
              ("y_min", y_lo, "certified measurement range: lower end (Omega's x1)"),
              ("y_max", y_hi, "certified measurement range: upper end (Omega's x1)"),
@@ -196,7 +199,10 @@ def fmu_variables(design, digest: CertificateDigest) -> list[FmuVariable]:
               for key, v in digest.c_radii().items()]
     for name, value, description in reals:
         add(name, "Real", "parameter", float(value), description)
-    for name, value, description in (("n", n, "plant order"), ("m", timing.m, "delay in samples, T = m h"),
+    delays = [("m", timing.m_sc, "delay in samples, T = m h")] if timing.m_sc == timing.m_ca else []
+    delays += [("m_sc", timing.m_sc, "sensor-to-controller delay in samples"),
+               ("m_ca", timing.m_ca, "controller-to-actuator delay in samples")]
+    for name, value, description in (("n", n, "plant order"), *delays,
                                      ("rk4_substeps", timing.rk4_substeps, "RK4 steps per sample"),
                                      ("basis_size", design.basis.size, "RBF centres"),
                                      ("predictor_blocks", rollout_blocks(design), "rollout blocks")):
@@ -252,7 +258,7 @@ def _description(design, digest: CertificateDigest) -> str:
     else:
         cert = f"No certificate at export ({digest.source}): the cert_radius_* parameters are INF (no bound)."
     return (f"ncskit NN-observer networked controller of design {design.hash} (plant {design.plant_settings.name}, "
-            f"predictor {design.predictor.kind}, h = {design.timing.h:g} s, T = {design.timing.T:g} s). {cert} "
+            f"predictor {design.predictor.kind}, h = {design.timing.h:g} s, {design.timing.delays_text}). {cert} "
             "One fmi2DoStep of h is one controller step with the inputs set before it; u is then the control of "
             "that step.")
 

@@ -65,7 +65,11 @@ def settings_defines(design) -> list[str]:
     >>> settings_defines(pendulum_design())[2].split()[1:3]
     ['NCS_N', '2']
     """
-    n, m = design.n, design.timing.m
+    n, timing = design.n, design.timing
+    # one-way delay m and T only when both channels share it (NCS_M_SC, NCS_M_CA are always there)
+    equal = [c_define("NCS_M", timing.m_sc, "one-way delay in samples, T = m h"),
+             c_define("NCS_T", c_number(timing.sensor_delay), "one-way network delay [s]")] \
+        if timing.m_sc == timing.m_ca else []
     if design.observer.estimates_disturbance:
         observer_defines = [c_define("NCS_OBSERVER_L_D", c_number(design.eso.l_d),
                                      "extended-state observer: d_hat <- d_hat + h l_d y~")]
@@ -80,7 +84,7 @@ def settings_defines(design) -> list[str]:
         c_define("NCS_PLANT_NAME", c_string(design.plant.name if hasattr(design.plant, "name") else
                                             design.plant_settings.name)),
         c_define("NCS_N", n, "plant order"),
-        c_define("NCS_M", m, "one-way delay in samples, T = m h"),
+        *equal[:1],
         c_define("NCS_M_SC", design.timing.m_sc, "sensor-to-controller delay in samples"),
         c_define("NCS_M_CA", design.timing.m_ca, "controller-to-actuator delay in samples"),
         c_define("NCS_AGE_MIN", design.timing.m_sc, "smallest measurement age ncs_step_aged accepts [samples]"),
@@ -89,7 +93,9 @@ def settings_defines(design) -> list[str]:
         c_define("NCS_STARTUP_HOLD", "1" if design.timing.startup == "hold" else "0",
                  "the sensor line starts empty: no measurement before step NCS_M_SC"),
         c_define("NCS_H", c_number(design.timing.h), "sampling period [s]"),
-        c_define("NCS_T", c_number(design.timing.T), "one-way network delay [s]"),
+        *equal[1:],
+        c_define("NCS_T_SC", c_number(timing.sensor_delay), "sensor-to-controller delay [s]"),
+        c_define("NCS_T_CA", c_number(timing.actuator_delay), "controller-to-actuator delay [s]"),
         c_define("NCS_RK4_SUBSTEPS", design.timing.rk4_substeps),
         c_define("NCS_PREDICTOR", c_string(design.predictor.kind)),
         c_define("NCS_PREDICTOR_BLOCKS", rollout_blocks(design)),

@@ -44,7 +44,7 @@ def run(args) -> int:
     dg = result.digest
     ops = result.operations
     print(f"ncskit export-c: design {design.hash[:12]} ({design.plant_settings.name}, predictor "
-          f"{design.predictor.kind}, m = {design.timing.m}), casadi_real = {result.real}")
+          f"{design.predictor.kind}, {design.timing.delays_text}), casadi_real = {result.real}")
     print(f"  step: {ops['flops']} floating-point operations ({ops['transcendental']} exp/sin/... calls)")
     if dg.present:
         radii = ", ".join(f"{k} {v:.4g}" for k, v in dg.radii.items())

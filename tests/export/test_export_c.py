@@ -296,6 +296,7 @@ VARIANTS = {
                                                                     "rho": 50.0, "prior": []}}),
     "true_model": ("pendulum", {"predictor": {"kind": "true_model"}}),
     "none, m = 0": ("pendulum", {"predictor": {"kind": "none"}, "timing": {"T": 0.0}}),
+    "unequal delays 20 / 60 ms": ("pendulum", {"timing": {"T_sc": 0.02, "T_ca": 0.06}}),
 }
 
 
@@ -476,3 +477,15 @@ def test_cli(tmp_path, design):
     cert.write_text(made_up_certificate("a" * 64).to_json())
     assert main(["export-c", str(toml), "--out", str(tmp_path / "p"), "--certificate", str(cert)]) == 2
     assert main(["export-c", str(toml), "--out", str(tmp_path / "p"), "--certificate", str(tmp_path / "nope")]) == 2
+
+
+def test_unequal_delays_header(tmp_path):
+    """T_sc != T_ca: the header gives both delays and no single one-way NCS_M or NCS_T."""
+    d = BENCHMARK_DESIGNS["pendulum"]().with_(timing={"T_sc": 0.02, "T_ca": 0.06})
+    export_c(d, tmp_path, compute_certificate=False)
+    h = (tmp_path / "ncs_controller.h").read_text()
+    defines = dict(re.findall(r"^#define (NCS_[A-Z_]+)\s+(\S+)", h, re.M))
+    assert (defines["NCS_M_SC"], defines["NCS_M_CA"], defines["NCS_T_SC"], defines["NCS_T_CA"]) == (
+        "20", "60", "0.02", "0.06")
+    assert "NCS_M" not in defines and "NCS_T" not in defines
+    assert "T_sc = 20 ms, T_ca = 60 ms (m_sc = 20, m_ca = 60 samples)" in (tmp_path / "README.md").read_text()

@@ -168,3 +168,15 @@ def test_cli_export_fmu(tmp_path, pendulum):
     assert validate_fmu(str(out)) == [] and "binaries/linux64/pend_controller.so" in zipfile.ZipFile(out).namelist()
     assert _is_ncskit_fmu(out)  # so a second export overwrites it without --force
     assert main(["export-fmu", str(toml), "--out", str(tmp_path / "c.txt"), "--no-certify"]) == 2
+
+
+def test_unequal_delays_export_a_valid_fmu(tmp_path, pendulum):
+    """T_sc != T_ca: the FMU states both delays (and no single one-way T or m), and fmpy validates it."""
+    d = pendulum.with_(timing={"T_sc": 0.02, "T_ca": 0.06})
+    result = export_fmu(d, tmp_path / "uneq.fmu", certificate=CertificateDigest(True, d.hash, True, DIGEST.radii,
+                                                                                  DIGEST.source))
+    assert validate_fmu(str(result.path)) == []
+    md = fmpy.read_model_description(str(result.path))
+    start = {v.name: v.start for v in md.modelVariables}
+    assert (start["m_sc"], start["m_ca"], float(start["T_sc"]), float(start["T_ca"])) == ("20", "60", 0.02, 0.06)
+    assert "m" not in start and "T" not in start and "T_sc = 20 ms, T_ca = 60 ms" in md.description
