@@ -13,7 +13,7 @@ import tomli_w
 
 from .basis import RBFBasis
 from .extended_observer import ExtendedObserverGains, design_extended_observer
-from .file_format import DESIGN_FORMAT, renamed_hint, upgrade_design_dict
+from .file_format import COMMAND_SECTIONS, DESIGN_FORMAT, renamed_hint, upgrade_design_dict
 from .input_file import read_input_text
 from .layout import weight_layout
 from .observer import ObserverGains, design_observer
@@ -169,7 +169,7 @@ class Design:
         -------
         Design
         """
-        data = upgrade_design_dict(data, source)
+        data = {k: v for k, v in upgrade_design_dict(data, source).items() if k not in COMMAND_SECTIONS}
         unknown = sorted(set(data) - set(_SECTIONS))
         if unknown:
             raise ValueError(f"{source}: unknown section(s) {unknown!r}; known: {list(_SECTIONS)!r}"

@@ -22,12 +22,16 @@ A ``/1`` file is read converted and with a one-line ``DesignFormatWarning``; it 
 design file or ``"package.module:name"``), or ``f``, ``g``, ``g_d``, ``g0`` and ``g_sign`` (the plant as
 expressions, ``ncskit.design.expression``); see ``ncskit.design.plant_source``. A file without them is read and
 written exactly as before, so the shipped designs and their hashes are unchanged.
+
+A design file may also hold tables that a command reads and the design does not (``COMMAND_SECTIONS``: the
+search bounds of ``ncskit synthesize``); loading the design skips them, so they change neither the design nor
+its hash.
 """
 from __future__ import annotations
 
 import warnings
 
-__all__ = ["DESIGN_FORMAT", "READABLE_FORMATS", "DesignFormatWarning", "upgrade_design_dict", "rename_section",
+__all__ = ["DESIGN_FORMAT", "READABLE_FORMATS", "COMMAND_SECTIONS", "DesignFormatWarning", "upgrade_design_dict", "rename_section",
            "renamed_hint"]
 
 DESIGN_FORMAT = "ncskit-design/2"
@@ -36,6 +40,9 @@ DESIGN_FORMAT = "ncskit-design/2"
 _FORMAT_1 = "ncskit-design/1"
 READABLE_FORMATS = (_FORMAT_1, DESIGN_FORMAT)
 """Every format ``load_design`` reads."""
+
+COMMAND_SECTIONS = ("synthesize",)
+"""Tables of a design file that belong to a command, not to the design (``load_design`` skips them)."""
 
 _SECTION_RENAMES = {"model": "companion"}
 _KEY_RENAMES = {"adaptation": {"radius": "rho"}}
