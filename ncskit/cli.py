@@ -11,7 +11,7 @@ from ncskit.design.budget import DEFAULT_MAX_MEMORY_TEXT, DEFAULT_MAX_SECONDS, m
 
 __all__ = ["main"]
 
-COMMANDS = ("demo", "export_c", "export_fmu", "simulate", "certify", "identify", "experiment")
+COMMANDS = ("demo", "export_c", "export_fmu", "simulate", "certify", "identify", "experiment", "synthesize")
 """The modules of ``ncskit/commands``, each with ``register(subparsers)`` and ``run(args)``, in help order."""
 
 def build_parser() -> argparse.ArgumentParser:

@@ -15,6 +15,8 @@ One concept per module:
 - ``monte_carlo``: runs over initial states and disturbances, in lockstep batches (``compiled.BatchedLoop``);
 - ``engine``: where independent tasks run (``Engine``: this process, local workers or a Dask cluster);
 - ``campaign``: the Monte Carlo of a grid of designs x conditions as one table (``Condition``, ``Campaign``);
+- ``synthesis``: the search of certified gains by differential evolution through an ``Engine``
+  (``synthesize``, ``SearchSpace``, ``Synthesis``, ``pareto_front``, ``front_table``);
 - ``validation``: a Certificate's radii and Lyapunov decay checked on trajectories;
 - ``report``: what the command line prints and writes: ``validation_step`` (a certificate checked on the
   design's run), ``simulation_report`` (``ncskit simulate``) and ``method_comparison`` (``ncskit demo``);
@@ -40,9 +42,21 @@ from .report import (
     validation_step,
 )
 from .scenario import SCENARIO_NAMES, Scenario, named_scenario, sample_initial_states, scenario_from_design
+from .synthesis import (
+    OBJECTIVES,
+    Candidate,
+    SearchBound,
+    SearchSpace,
+    Synthesis,
+    front_table,
+    pareto_front,
+    search_table,
+    step_instructions,
+    synthesize,
+)
 from .validation import LyapunovCheck, RadiusCheck, Validation, check_lyapunov, check_radius, validate
 
-_PLOTS = ("plot_run", "plot_comparison", "plot_mc_envelope")
+_PLOTS = ("plot_run", "plot_comparison", "plot_mc_envelope", "plot_synthesis")
 
 __all__ = [
     # one run
@@ -82,6 +96,17 @@ __all__ = [
     "Condition",
     "Campaign",
     "CAMPAIGN_COLUMNS",
+    # synthesis of certified gains
+    "synthesize",
+    "Synthesis",
+    "SearchSpace",
+    "SearchBound",
+    "Candidate",
+    "OBJECTIVES",
+    "pareto_front",
+    "front_table",
+    "search_table",
+    "step_instructions",
     # validation of a certificate
     "validate",
     "Validation",

@@ -230,3 +230,56 @@ def plot_mc_envelope(mc, out, radii=None, stem: str = "mc_envelope", formats=("p
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     return _save(fig, out, stem, formats)
+
+
+def plot_synthesis(result, out, stem: str = "synthesis", formats=("png", "pdf")) -> list:
+    """The candidates of a ``synthesize`` search: simulated tracking error against the certified tracking radius.
+
+    Certified candidates are dots coloured by the controller step's instructions, the Pareto front is joined,
+    the chosen design is a star; candidates that fail a check have no simulated error and are counted in the
+    title.
+
+    Parameters
+    ----------
+    result : Synthesis
+    out : OutputDir
+        Where to write.
+    stem : str
+        File name stem.
+    formats : sequence of str
+        The formats written.
+
+    Returns
+    -------
+    list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from ncskit.export import OutputDir
+    >>> from ncskit.simulation.synthesis import Candidate, Synthesis
+    >>> c = Candidate(0, {}, True, (), -0.5, 0.3, 0.004, 7000)
+    >>> len(plot_synthesis(Synthesis("tracking", (c,), (c,), c, None, None, 0, 1.0), OutputDir(tempfile.mkdtemp())))
+    2
+    """
+    certified = [c for c in result.candidates if c.certified]
+    fig, ax = plt.subplots(figsize=(7, 5))
+    if certified:
+        dots = ax.scatter([c.tracking_radius for c in certified], [c.tracking_error for c in certified],
+                          c=[c.instructions for c in certified], s=18, cmap="viridis", label="certified")
+        fig.colorbar(dots, ax=ax, label="controller step instructions")
+    front = sorted(result.front, key=lambda c: c.tracking_radius)
+    if front:
+        ax.plot([c.tracking_radius for c in front], [c.tracking_error for c in front], "k-", lw=1,
+                label="Pareto front")
+    if result.best is not None:
+        ax.plot([result.best.tracking_radius], [result.best.tracking_error], "r*", ms=14, label="chosen")
+    ax.set_xlabel("certified tracking radius")
+    ax.set_ylabel("simulated steady-state max |y - y_d|")
+    ax.set_title(f"synthesize ({result.objective}): {len(certified)} certified of {len(result.candidates)} "
+                 "candidates")
+    ax.grid(True, alpha=0.3)
+    if certified:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, out, stem, formats)

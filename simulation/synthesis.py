@@ -664,13 +664,15 @@ class Synthesis:
         return self.design is not None and self.certificate is not None and bool(self.certificate.passed)
 
     def fingerprint(self) -> list:
-        """The front as plain numbers (index, radius, error, instructions, margin): equal for equal searches.
+        """The front as plain numbers (index, radius, error, instructions, margin; None for a margin not
+        computed): equal for equal searches.
 
         Returns
         -------
         list of tuple
         """
-        return [(c.index, c.tracking_radius, c.tracking_error, c.instructions, c.delay_margin) for c in self.front]
+        return [(c.index, c.tracking_radius, c.tracking_error, c.instructions,
+                 c.delay_margin if math.isfinite(c.delay_margin) else None) for c in self.front]
 
 
 def _population_size(budget: int, dim: int) -> int:
@@ -680,7 +682,8 @@ def _population_size(budget: int, dim: int) -> int:
 
 
 def synthesize(design, objective: str = "tracking", budget: int = 60, seed: int = 0, space: SearchSpace | None = None,
-               engine: Engine | None = None, starts: int = 10, progress: bool = True) -> Synthesis:
+               engine: Engine | None = None, starts: int = 10, progress: bool = True,
+               delay_margins: bool = True) -> Synthesis:
     """Search ``space`` for certified designs with ``scipy.optimize.differential_evolution``.
 
     The first member of the initial population is ``design`` itself (its settings clipped into the bounds),
@@ -705,6 +708,9 @@ def synthesize(design, objective: str = "tracking", budget: int = 60, seed: int 
         IPOPT starts per counterexample search of each certify (as ``certify``).
     progress : bool
         One tqdm bar over the evaluations, on stderr.
+    delay_margins : bool
+        Compute the certified delay margin of the front's members (a bisection of about log2(4 T / h)
+        certifies each); with ``objective = "delay-margin"`` every certified candidate has it anyway.
 
     Returns
     -------
@@ -773,7 +779,7 @@ def synthesize(design, objective: str = "tracking", budget: int = 60, seed: int 
             bar.close()
     with_margin = objective == "delay-margin"
     front = pareto_front(candidates, with_margin)
-    if not with_margin and front:  # the delay margin of the front's members only (a bisection of certifies each)
+    if delay_margins and not with_margin and front:  # the delay margin of the front's members only (a bisection of certifies each)
         margins = engine.map(_delay_margin, [c.changes for c in front], shared=design, desc="delay margin",
                              progress=progress)
         front = [_with_margin(c, m) for c, m in zip(front, margins)]

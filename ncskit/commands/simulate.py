@@ -34,6 +34,7 @@ def run(args) -> int:
     from ncskit.export import OutputDir
     from ncskit.simulation import named_scenario, simulation_heading, simulation_report
     from ncskit.verification import Certificate
+    from .scheduler import connect
 
     if args.mc is not None and args.mc < 0:
         raise ValueError(f"--mc {args.mc}: the number of runs must be >= 0")
@@ -57,7 +58,7 @@ def run(args) -> int:
         check_monte_carlo(design, args.mc, scenario.t_final, args.threads * args.processes)
     out = OutputDir(args.out, overwrite=args.force)
     print(simulation_heading(design, scenario))
-    client = _client(scheduler) if scheduler else None
+    client = connect(scheduler) if scheduler else None
     try:
         report = simulation_report(design, scenario, certificate=certificate, backend=args.backend,
                                    crosscheck=args.crosscheck, mc_runs=args.mc or 0, threads=args.threads,
@@ -69,18 +70,6 @@ def run(args) -> int:
     written = report.write(out)
     print("\nwrote: " + ", ".join(str(p) for p in written))
     return 0
-
-
-def _client(address: str):
-    """A Dask client connected to the scheduler at ``address`` (one-line errors when it cannot be)."""
-    try:
-        from distributed import Client
-    except ImportError:
-        raise ValueError(f"--scheduler {address}: needs Dask's distributed (pip install 'ncskit[dask]')") from None
-    try:
-        return Client(address, timeout="10s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ValueError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc})") from None
 
 
 def register(sub) -> None:
