@@ -7,7 +7,9 @@ Error equation with the centred Jacobian K (T6)::
 """
 from __future__ import annotations
 
+import functools
 import math
+import threading
 from dataclasses import dataclass
 
 import casadi as ca
@@ -206,19 +208,43 @@ def _t8_matrix(A_K, bb, L_h, a, P, tau, mu):
     ])
 
 
-def _t8_lmi(A_K, b, L_h, a):
-    """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P) re-checked, or (inf, None)."""
-    n = A_K.shape[0]
+@functools.lru_cache(maxsize=4)
+def _t8_program(n: int):
+    """The (T8) problem for dimension n with A_K, b, L_h^2 and a as cvxpy Parameters: compiled once per n, so
+    the golden-section search over a (and every later design of the same order) only re-solves it."""
+    A_K = cp.Parameter((n, n))
+    bb = cp.Parameter((n, 1))
+    L2 = cp.Parameter(nonneg=True)
+    a = cp.Parameter(nonneg=True)
     P = cp.Variable((n, n), symmetric=True)
     tau = cp.Variable(nonneg=True)
     mu = cp.Variable(nonneg=True)
+    z = np.zeros((1, 1))
+    M = cp.bmat([
+        [A_K.T @ P + P @ A_K + 2 * a * P + tau * L2 * np.eye(n), P @ bb, P @ bb],
+        [bb.T @ P, -cp.reshape(tau, (1, 1), order="F"), z],
+        [bb.T @ P, z, -cp.reshape(mu, (1, 1), order="F")],
+    ])
+    problem = cp.Problem(cp.Minimize(mu + 1e-9 * cp.trace(P)), [M << 0, P >> np.eye(n)])
+    return problem, (A_K, bb, L2, a), (P, tau, mu), threading.Lock()
+
+
+def _t8_lmi(A_K, b, L_h, a):
+    """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P) re-checked, or (inf, None)."""
+    n = A_K.shape[0]
     bb = b.reshape(n, 1)
-    M = _t8_matrix(A_K, bb, L_h, a, P, tau, mu)
-    solve(cp.Problem(cp.Minimize(mu + 1e-9 * cp.trace(P)), [M << 0, P >> np.eye(n)]))
-    if P.value is None or mu.value is None:
-        return math.inf, None, None
-    Pv = 0.5 * (P.value + P.value.T)
-    found = _recheck_t8(A_K, bb, L_h, a, Pv, float(tau.value), float(mu.value))
+    problem, params, (P, tau, mu), lock = _t8_program(n)
+    with lock:  # one solve at a time per program (threads of one process share it)
+        for param, value in zip(params, (A_K, bb, L_h**2, a)):
+            param.value = value
+        for var in (P, tau, mu):  # no answer of an earlier solve may be read as this one's
+            var.value = None
+        solve(problem)
+        if P.value is None or mu.value is None:
+            return math.inf, None, None
+        Pv = 0.5 * (P.value + P.value.T)
+        tau_v, mu_v = float(tau.value), float(mu.value)
+    found = _recheck_t8(A_K, bb, L_h, a, Pv, tau_v, mu_v)
     if found is None:
         return math.inf, None, None
     tv, mv = found

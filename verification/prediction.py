@@ -1,8 +1,10 @@
 """Lemma 2: the rollout's Groenwall prediction bound with an SDP-weighted logarithmic norm (T13, T14)."""
 from __future__ import annotations
 
+import functools
 import itertools
 import math
+import threading
 from dataclasses import dataclass
 
 import casadi as ca
@@ -103,14 +105,16 @@ def lognorm_lmi(mats, nu, prove: bool = True):
     True
     """
     n = mats[0].shape[0]
-    P = cp.Variable((n, n), symmetric=True)
-    t = cp.Variable()
-    cons = [P >> np.eye(n), P << t * np.eye(n)]
-    cons += [J.T @ P + P @ J - 2 * nu * P << 0 for J in mats]
-    solve(cp.Problem(cp.Minimize(t), cons))
-    if P.value is None:
-        return None
-    Pv = 0.5 * (P.value + P.value.T)
+    problem, (Js, nu_param), P, lock = _lognorm_program(n, len(mats))
+    with lock:  # one solve at a time per program (threads of one process share it)
+        for J_param, J in zip(Js, mats):
+            J_param.value = np.asarray(J, dtype=float)
+        nu_param.value = float(nu)
+        P.value = None  # no answer of an earlier solve may be read as this one's
+        solve(problem)
+        if P.value is None:
+            return None
+        Pv = 0.5 * (P.value + P.value.T)
     ok = all(max_eig(J.T @ Pv + Pv @ J - 2 * nu * Pv) <= 1e-9 * max(1.0, abs(nu)) * max_eig(Pv) for J in mats)
     if not ok or min_eig(Pv) <= 0:
         return None
@@ -121,6 +125,19 @@ def lognorm_lmi(mats, nu, prove: bool = True):
         return Pv, nu_P
     nu_P = proven_lognorm(mats, Pv, nu_P)
     return None if nu_P is None else (Pv, nu_P)
+
+
+@functools.lru_cache(maxsize=8)
+def _lognorm_program(n: int, count: int):
+    """The (T13) problem for ``count`` vertex matrices of size n, with the matrices and nu as cvxpy Parameters:
+    compiled once, then only re-solved for every nu tried (and every later design of the same shape)."""
+    Js = [cp.Parameter((n, n)) for _ in range(count)]
+    nu = cp.Parameter()
+    P = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable()
+    cons = [P >> np.eye(n), P << t * np.eye(n)]
+    cons += [J.T @ P + P @ J - 2 * nu * P << 0 for J in Js]
+    return cp.Problem(cp.Minimize(t), cons), (Js, nu), P, threading.Lock()
 
 
 def proven_lognorm(mats, P, nu) -> float | None:
