@@ -34,7 +34,7 @@ def solve(problem: cp.Problem) -> str:
             with warnings.catch_warnings():
                 # "solution may be inaccurate": every answer is re-checked with numpy by the caller
                 warnings.simplefilter("ignore")
-                problem.solve(solver=solver, **kw)
+                problem.solve(solver=solver, warm_start=False, **kw)  # the same answer whatever was solved before
         except Exception:  # noqa: BLE001 - any solver failure means: try the next solver
             continue
         if problem.status in ("optimal", "optimal_inaccurate"):
