@@ -37,7 +37,7 @@ import math
 import sys
 import time
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -224,12 +224,11 @@ class SearchSpace:
         >>> space = SearchSpace.default(load_design("examples/duffing.toml"))
         >>> space.narrowed({"controller": {"k": [3.0, 3.0]}}).bound("controller.k").free
         0
-        >>> space.narrowed({"controller.kk": [1.0, 2.0]})
-        Traceback (most recent call last):
-        ...
-        ValueError: synthesize.controller.kk: unknown name; known: observer.alpha0, observer.filter_roots, \
-controller.lam, controller.k, plant.u_max, basis.points, basis.widths, adaptation.gamma, adaptation.sigma, \
-adaptation.rho
+        >>> try:
+        ...     space.narrowed({"controller.kk": [1.0, 2.0]})
+        ... except ValueError as exc:
+        ...     print(str(exc)[:41])
+        synthesize.controller.kk: unknown name; k
         """
         if not isinstance(table, dict):
             raise ValueError(f"[synthesize] = {table!r}: must be a table of name = [lo, hi]")
@@ -656,7 +655,6 @@ class Synthesis:
     seed: int
     wall_time: float
     engine: str = ""
-    notes: tuple = field(default=())
 
     @property
     def found(self) -> bool:

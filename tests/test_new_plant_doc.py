@@ -24,7 +24,8 @@ def test_the_page_runs_from_a_plant_file_to_a_certified_c_export(tmp_path, monke
         name = text.splitlines()[0].removeprefix("# file: ").strip()
         Path(name).write_text(text.split("\n", 1)[1])
     commands = [line for b in blocks("sh") for line in b.splitlines() if line.startswith("ncskit ")]
-    assert [c.split()[1] for c in commands] == ["experiment", "identify", "certify", "simulate", "export-c"]
+    assert [c.split()[1] for c in commands] == ["experiment", "identify", "certify", "synthesize", "simulate",
+                                                "export-c"]
     printed = {}
     for command in commands:
         status = main(shlex.split(command)[1:])
@@ -34,6 +35,9 @@ def test_the_page_runs_from_a_plant_file_to_a_certified_c_export(tmp_path, monke
     assert "30000 samples" in printed["experiment"]
     assert Path("tank_identified.toml").is_file() and "noise on y: sd 0.001" in printed["identify"]
     assert "PASSED: 21/21 checks pass" in printed["certify"] and Path("cert.json").is_file()
+    assert "Pareto front" in printed["synthesize"] and "re-certified: PASSED" in printed["synthesize"]
+    assert Path("synth/tank_identified_synthesized.toml").is_file()
+    assert Path("synth/tank_identified_synthesized_cert.json").is_file()
     assert Path("sim/summary.md").is_file()
     assert "certificate: all checks passed" in printed["export-c"]
     if shutil.which("make") and shutil.which("cc"):
