@@ -1,0 +1,79 @@
+"""Speed of ``synthesize`` on its engines: this process, 2 forked local processes and a Dask LocalCluster of 2 workers.
+
+    .venv/bin/python bench/synthesis.py [--design FILE] [--budget 10] [--seed 0] [--tasks 200]
+
+The same search (same design, budget and seed) runs on each engine; the script checks that the three fronts are
+equal and prints the wall times and the speed-ups against this process, all measured in this run. The per-task
+overhead of each engine is measured apart, as the wall time per task of ``--tasks`` tasks that do nothing.
+Without ``--design`` the search runs on the first-order tank of docs/new_plant.md (its scenario cut to 3 s).
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _tank():
+    from ncskit.design import Design
+
+    text = re.findall(r"```toml\n(.*?)```", (ROOT / "docs" / "new_plant.md").read_text(), flags=re.S)[0]
+    return Design.from_toml(text.split("\n", 1)[1].replace("t_final = 20.0", "t_final = 3.0"))
+
+
+def _nothing(x):
+    return x
+
+
+def main(argv=None) -> None:
+    """Run the benchmark and print its table.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+    """
+    import distributed
+
+    from ncskit.design import load_design
+    from ncskit.simulation import Engine
+    from ncskit.simulation.synthesis import synthesize
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--design", default=None)
+    parser.add_argument("--budget", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--tasks", type=int, default=200)
+    args = parser.parse_args(argv)
+    design = load_design(args.design) if args.design else _tank()
+    rows = {}
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+        engines = {"this process": Engine(progress=False), "2 local processes": Engine(workers=2, progress=False),
+                   "Dask LocalCluster, 2 workers": Engine(client=client, progress=False)}
+        client.run(lambda: None)  # the workers are up before anything is timed
+        for name, engine in engines.items():
+            t0 = time.perf_counter()
+            engine.map(_nothing, list(range(args.tasks)), progress=False)
+            overhead = (time.perf_counter() - t0) / args.tasks
+            t0 = time.perf_counter()
+            result = synthesize(design, budget=args.budget, seed=args.seed, engine=engine, progress=False,
+                                delay_margins=False)
+            rows[name] = (time.perf_counter() - t0, overhead, result)
+    serial = rows["this process"][0]
+    fronts = {name: r.fingerprint() for name, (_, _, r) in rows.items()}
+    same = all(f == fronts["this process"] for f in fronts.values())
+    n = len(rows["this process"][2].candidates)
+    print(f"synthesize: {n} candidates, seed {args.seed}, design {design.hash[:12]} ({design.plant.name}); "
+          f"fronts equal on every engine: {same}")
+    print(f"{'engine':30s} {'wall [s]':>9s} {'per candidate [s]':>18s} {'speed-up':>9s} {'per-task overhead':>18s}")
+    for name, (wall, overhead, _) in rows.items():
+        print(f"{name:30s} {wall:9.1f} {wall / n:18.2f} {serial / wall:9.2f} {overhead * 1e3:15.2f} ms")
+    if not same:
+        raise SystemExit("the fronts differ between engines")
+
+
+if __name__ == "__main__":
+    main()
