@@ -1,11 +1,17 @@
 """Speed of ``synthesize`` on its engines: this process, 2 forked local processes and a Dask LocalCluster of 2 workers.
 
     .venv/bin/python bench/synthesis.py [--design FILE] [--budget 10] [--seed 0] [--tasks 200]
+    .venv/bin/python bench/synthesis.py --target FILE [--budget 120] [--seed 0]
 
 The same search (same design, budget and seed) runs on each engine; the script checks that the three fronts are
 equal and prints the wall times and the speed-ups against this process, all measured in this run. The per-task
 overhead of each engine is measured apart, as the wall time per task of ``--tasks`` tasks that do nothing.
 Without ``--design`` the search runs on the first-order tank of docs/new_plant.md (its scenario cut to 3 s).
+
+``--target FILE``: one search on 2 local processes (the command's default), then the wall time, the certified
+candidates, the chosen design's simulated tracking error (``tracking_metrics`` after half the horizon) and the
+true-model baseline's (``baseline_design(..., "true model")``: the oracle predictor with the plant's own f and g)
+of the input design and of the chosen one, with their ratios.
 """
 from __future__ import annotations
 
@@ -46,7 +52,10 @@ def main(argv=None) -> None:
     parser.add_argument("--budget", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tasks", type=int, default=200)
+    parser.add_argument("--target", default=None, metavar="FILE")
     args = parser.parse_args(argv)
+    if args.target:
+        return _target(args.target, args.budget, args.seed)
     design = load_design(args.design) if args.design else _tank()
     rows = {}
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
@@ -73,6 +82,36 @@ def main(argv=None) -> None:
         print(f"{name:30s} {wall:9.1f} {wall / n:18.2f} {serial / wall:9.2f} {overhead * 1e3:15.2f} ms")
     if not same:
         raise SystemExit("the fronts differ between engines")
+
+
+def _target(path: str, budget: int, seed: int) -> None:
+    """One search on ``path`` and its tracking against the true-model baseline (module docstring)."""
+    from ncskit.design import load_design
+    from ncskit.simulation import Engine, baseline_design, simulate, tracking_metrics
+    from ncskit.simulation.synthesis import front_table, synthesize
+
+    design = load_design(path)
+
+    def error(d):
+        return tracking_metrics(simulate(d), after=d.scenario.t_final / 2)["max_tracking"]
+
+    t0 = time.perf_counter()
+    result = synthesize(design, budget=budget, seed=seed, engine=Engine(workers=2), delay_margins=False)
+    wall = time.perf_counter() - t0
+    certified = [c for c in result.candidates if c.certified]
+    first = min((c.index for c in certified), default=None)
+    print(f"{path}: {len(result.candidates)} candidates in {wall:.0f} s on 2 local processes, {len(certified)} "
+          f"certified (first: #{first})")
+    print(front_table(result))
+    truth_in = error(baseline_design(design, "true model"))
+    print(f"input design: tracking {error(design):.4g}, true-model baseline {truth_in:.4g}")
+    if result.found:
+        mine = result.best.tracking_error
+        truth = error(baseline_design(result.design, "true model"))
+        print(f"chosen #{result.best.index} (re-certified: {result.certificate.passed}): tracking {mine:.4g}, "
+              f"true-model baseline with its gains {truth:.4g} (ratio {mine / truth:.2f}), with the input's gains "
+              f"{truth_in:.4g} (ratio {mine / truth_in:.2f})")
+        print(result.design.to_toml())
 
 
 if __name__ == "__main__":

@@ -103,8 +103,15 @@ def tank(tank_file):
 
 
 @pytest.fixture(scope="module")
-def local(tank):
-    return synthesize(tank, budget=BUDGET, seed=SEED, engine=Engine(workers=2), progress=False, delay_margins=False)
+def space(tank):
+    # u_max fixed: each Dask worker then computes the plant's interval bounds for one level only
+    return SearchSpace.default(tank).narrowed({"plant": {"u_max": [12.0, 12.0]}})
+
+
+@pytest.fixture(scope="module")
+def local(tank, space):
+    return synthesize(tank, budget=BUDGET, seed=SEED, space=space, engine=Engine(workers=2), progress=False,
+                      delay_margins=False)
 
 
 @pytest.mark.parametrize("table, message", [
@@ -160,12 +167,12 @@ def test_a_failing_candidate_never_enters_the_front():
     assert pareto_front([failing]) == []
 
 
-def test_the_same_seed_gives_the_same_front_on_a_dask_local_cluster(tank, local):
+def test_the_same_seed_gives_the_same_front_on_a_dask_local_cluster(tank, space, local):
     distributed = pytest.importorskip("distributed", reason="distributed not installed (pip install 'ncskit[dask]')")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                                   silence_logs=40) as cluster, distributed.Client(cluster) as client:
-        remote = synthesize(tank, budget=BUDGET, seed=SEED, engine=Engine(client=client), progress=False,
-                            delay_margins=False)
+        remote = synthesize(tank, budget=BUDGET, seed=SEED, space=space, engine=Engine(client=client),
+                            progress=False, delay_margins=False)
     assert "Dask cluster" in remote.engine
     assert [c.changes for c in remote.candidates] == [c.changes for c in local.candidates]
     assert [c.score for c in remote.candidates] == [c.score for c in local.candidates]
