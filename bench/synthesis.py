@@ -3,8 +3,10 @@
     .venv/bin/python bench/synthesis.py [--design FILE] [--budget 10] [--seed 0] [--tasks 200]
     .venv/bin/python bench/synthesis.py --target FILE [--budget 120] [--seed 0]
 
-The same search (same design, budget and seed) runs on each engine; the script checks that the three fronts are
-equal and prints the wall times and the speed-ups against this process, all measured in this run. The per-task
+The same search (same design, budget and seed) runs twice on each engine: the first run pays the one-time costs
+of each process (the plant's interval bounds per level of u_max, the compiled LMI programs), the second is timed
+with them paid everywhere, as in a long search. The script checks that the fronts are equal and prints both wall
+times and the speed-ups of the second run against this process, all measured in this run. The per-task
 overhead of each engine is measured apart, as the wall time per task of ``--tasks`` tasks that do nothing.
 Without ``--design`` the search runs on the first-order tank of docs/new_plant.md (its scenario cut to 3 s).
 
@@ -67,19 +69,23 @@ def main(argv=None) -> None:
             t0 = time.perf_counter()
             engine.map(_nothing, list(range(args.tasks)), progress=False)
             overhead = (time.perf_counter() - t0) / args.tasks
-            t0 = time.perf_counter()
-            result = synthesize(design, budget=args.budget, seed=args.seed, engine=engine, progress=False,
-                                delay_margins=False)
-            rows[name] = (time.perf_counter() - t0, overhead, result)
-    serial = rows["this process"][0]
+            walls = []
+            for _ in range(2):
+                t0 = time.perf_counter()
+                result = synthesize(design, budget=args.budget, seed=args.seed, engine=engine, progress=False,
+                                    delay_margins=False)
+                walls.append(time.perf_counter() - t0)
+            rows[name] = (walls, overhead, result)
+    serial = rows["this process"][0][1]
     fronts = {name: r.fingerprint() for name, (_, _, r) in rows.items()}
     same = all(f == fronts["this process"] for f in fronts.values())
     n = len(rows["this process"][2].candidates)
     print(f"synthesize: {n} candidates, seed {args.seed}, design {design.hash[:12]} ({design.plant.name}); "
           f"fronts equal on every engine: {same}")
-    print(f"{'engine':30s} {'wall [s]':>9s} {'per candidate [s]':>18s} {'speed-up':>9s} {'per-task overhead':>18s}")
-    for name, (wall, overhead, _) in rows.items():
-        print(f"{name:30s} {wall:9.1f} {wall / n:18.2f} {serial / wall:9.2f} {overhead * 1e3:15.2f} ms")
+    print(f"{'engine':30s} {'first [s]':>9s} {'wall [s]':>9s} {'per candidate [s]':>18s} {'speed-up':>9s} "
+          f"{'per-task overhead':>18s}")
+    for name, ((first, wall), overhead, _) in rows.items():
+        print(f"{name:30s} {first:9.1f} {wall:9.1f} {wall / n:18.2f} {serial / wall:9.2f} {overhead * 1e3:15.2f} ms")
     if not same:
         raise SystemExit("the fronts differ between engines")
 
