@@ -93,6 +93,11 @@ def run(args) -> int:
           f"for t >= {design.scenario.t_final / 2:g} s, controller step instructions; * the chosen design):")
     print(front_table(result))
     written = plot_synthesis(result, out, stem=names["plot"])
+    if result.best is not None and not result.found:
+        print(f"\nthe chosen candidate #{result.best.index} fails its fresh re-certification: "
+              f"{result.certificate.summary().splitlines()[-1]}; nothing written but the plot")
+        print("wrote: " + ", ".join(str(p) for p in written))
+        return 1
     if not result.found:
         best = min(result.candidates, key=lambda c: (c.score, c.index))
         print(f"\nno certified design: the closest candidate #{best.index} fails {', '.join(best.failed)}")
