@@ -35,6 +35,7 @@ def run(args) -> int:
     from ncskit.export import OutputDir
     from ncskit.simulation import DiskStore, named_scenario, simulation_heading, simulation_report
     from ncskit.verification import Certificate
+    from .scheduler import connect
 
     if args.mc is not None and args.mc < 0:
         raise ValueError(f"--mc {args.mc}: the number of runs must be >= 0")
@@ -69,7 +70,7 @@ def run(args) -> int:
         print(f"streaming: {COPIES_PER_SIMULATION} runs of {scenario.t_final / design.timing.h:.0f} samples go to "
               f"disk ({disk / 2**20 / 2:.0f} MB of fields in {store.directory.name}, removed at the end); "
               f"trajectories.npz will take up to {disk / 2**20 / 2:.0f} MB")
-    client = _client(scheduler) if scheduler else None
+    client = connect(scheduler) if scheduler else None
     try:
         report = simulation_report(design, scenario, certificate=certificate, backend=args.backend,
                                    crosscheck=args.crosscheck, mc_runs=args.mc or 0, threads=args.threads,
@@ -83,18 +84,6 @@ def run(args) -> int:
             store.close()
     print("\nwrote: " + ", ".join(str(p) for p in written))
     return 0
-
-
-def _client(address: str):
-    """A Dask client connected to the scheduler at ``address`` (one-line errors when it cannot be)."""
-    try:
-        from distributed import Client
-    except ImportError:
-        raise ValueError(f"--scheduler {address}: needs Dask's distributed (pip install 'ncskit[dask]')") from None
-    try:
-        return Client(address, timeout="5s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ValueError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc})") from None
 
 
 def register(sub) -> None:
