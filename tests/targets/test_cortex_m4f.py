@@ -90,7 +90,8 @@ def test_native_libm_within_bound_and_measured_cost(bundle):
     assert figures.real == real and figures.steps == steps
     assert 10_000 < figures.text < 200_000 and figures.rodata > 0 and figures.bss > 1000  # the static ncs_state
     assert 0 < figures.stack_static <= figures.stack_measured < 32768
-    assert figures.stack_path[:2] == ("ncs_step_ex", "ncs_controller_step")
+    # ncs_step_ex -> ncs_step_at (the step at a measurement age) -> the generated controller step
+    assert figures.stack_path[:3] == ("ncs_step_ex", "ncs_step_at", "ncs_controller_step"), figures.stack_path
     lo, med, hi = figures.instructions
     assert 0 < lo <= med <= hi
     if real == "double":  # soft-float binary64 costs an order of magnitude more than the FPU's binary32
