@@ -8,14 +8,15 @@ the maxima of its three certified errors over the whole horizon and over the ult
 as Parquet when pyarrow is installed and the file name ends in ``.parquet``; ``to_pandas`` gives a
 DataFrame when pandas is installed.
 
-A ``Condition`` changes what can vary today without another network model: the disturbance
-amplitude, the radius of the initial ball and the network delay T (a design with another T; the
-delay in samples m = T / h must stay an integer). Every cell uses the same ``seed``, so the
+A ``Condition`` changes the disturbance amplitude, the radius of the initial ball, the network delay T
+(a design with another T; the delay in samples m = T / h must stay an integer) and the network itself (a
+``[network]`` table: delay bounds and packet loss, each run drawing its own realisation). Every cell uses the same ``seed``, so the
 designs and conditions meet the same random draws (common random numbers).
 """
 from __future__ import annotations
 
 import csv
+import json
 import math
 import sys
 from dataclasses import dataclass
@@ -31,7 +32,8 @@ from .scenario import Disturbance
 
 __all__ = ["Condition", "Campaign", "campaign", "CAMPAIGN_COLUMNS"]
 
-CAMPAIGN_COLUMNS = ("design", "design_hash", "condition", "T", "d_amplitude", "x0_radius", "run", "seed", "x0",
+CAMPAIGN_COLUMNS = ("design", "design_hash", "condition", "T", "d_amplitude", "x0_radius", "network", "run", "seed",
+                    "x0",
                     "diverged", *(f"max_{name}" for name in ERROR_RADII),
                     *(f"ultimate_{name}" for name in ERROR_RADII))
 """Columns of a campaign's table, in order (``x0`` is the run's initial plant state, as text)."""
@@ -51,6 +53,9 @@ class Condition:
         Radius of the initial ball around the design's x0.
     T : float, optional
         Network delay in seconds (the design with ``timing.T = T``).
+    network : dict, optional
+        A ``[network]`` table (delay bounds, loss rates and model, ``design.NetworkSettings``): the design with
+        ``network = network``, whose runs each draw their own realisation (empirical, as docs/theory.md §13 says).
 
     Raises
     ------
@@ -67,15 +72,18 @@ class Condition:
     d_amplitude: float | None = None
     x0_radius: float | None = None
     T: float | None = None
+    network: dict | None = None
 
     def __post_init__(self):
         for field in ("d_amplitude", "x0_radius", "T"):
             value = getattr(self, field)
             if value is not None and (not math.isfinite(value) or value < 0):
                 raise ValueError(f"Condition {self.name!r}: {field} = {value!r} must be finite and >= 0")
+        if self.network is not None and not isinstance(self.network, dict):
+            raise ValueError(f"Condition {self.name!r}: network = {self.network!r} must be a [network] table (a dict)")
 
     def apply(self, design):
-        """The design under this condition (a new delay T, or the design itself).
+        """The design under this condition (a new delay T, a network, or the design itself).
 
         Parameters
         ----------
@@ -90,8 +98,12 @@ class Condition:
         >>> from ncskit.design import pendulum_design
         >>> Condition("T 20 ms", T=0.02).apply(pendulum_design()).timing.T
         0.02
+        >>> Condition("lossy", network={"sc_loss": 0.1}).apply(pendulum_design()).network.sc_loss
+        0.1
         """
-        return design if self.T is None else design.with_(timing={"T": self.T})
+        if self.T is not None:
+            design = design.with_(timing={"T": self.T})
+        return design if self.network is None else design.with_(network=dict(self.network))
 
 
 @dataclass(frozen=True)
@@ -273,11 +285,14 @@ def _rows(label, cond, design, mc, amplitude, t_ultimate):
     t_u = mc.t.size * mc.stride * mc.h / 2 if t_ultimate is None else t_ultimate
     late = mc.t >= t_u
     radius = design.scenario.initial_radius if cond.x0_radius is None else cond.x0_radius
+    # the [network] table as one cell ("" for constant delays without loss)
+    network = "" if design.network is None else json.dumps(design.network.to_dict(), sort_keys=True)
     out = []
     with np.errstate(all="ignore"):
         for r in range(mc.runs):
             row = {"design": label, "design_hash": design.hash, "condition": cond.name, "T": design.timing.T,
-                   "d_amplitude": float(amplitude), "x0_radius": float(radius), "run": r, "seed": int(mc.seeds[r]),
+                   "d_amplitude": float(amplitude), "x0_radius": float(radius), "network": network,
+                   "run": r, "seed": int(mc.seeds[r]),
                    "x0": " ".join(repr(float(v)) for v in mc.x0[r]), "diverged": bool(mc.diverged[r])}
             row.update({f"max_{name}": _nanmax(mc.envelopes[name][r]) for name in ERROR_RADII})
             row.update({f"ultimate_{name}": _nanmax(mc.envelopes[name][r][late]) for name in ERROR_RADII})

@@ -36,7 +36,7 @@ from .networked import error_norms
 from .scenario import Disturbance, sample_initial_states
 from .validation import check_radius
 
-__all__ = ["MonteCarloResult", "monte_carlo", "validate_monte_carlo", "MonteCarloRadius"]
+__all__ = ["MonteCarloResult", "monte_carlo", "validate_monte_carlo", "MonteCarloRadius", "network_seed"]
 
 
 @dataclass(frozen=True)
@@ -190,13 +190,10 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
         raise ValueError(f"threads = {threads!r}: need an integer >= 1")
     if backend not in ("compiled", "vm"):
         raise ValueError(f"backend = {backend!r}: must be 'compiled' or 'vm'")
-    if design.network is not None:  # its runs are the constant-delay loop: say so rather than ignore the table
-        raise ValueError("design: the Monte Carlo runs constant delays, not the [network] table; run its network "
-                         "with simulate(design, network=...), or drop it with design.with_(network=None)")
     if engine is None:
         engine = Engine(client=client) if client is not None else Engine(workers=int(processes))
     runs, batch = int(runs), int(batch)
-    h, T, n, m = design.timing.h, design.timing.T, design.n, design.timing.m
+    h, n = design.timing.h, design.n
     t_final = design.scenario.t_final if t_final is None else float(t_final)
     # refuse a campaign that does not fit the memory and time budget before anything is allocated
     check_monte_carlo(design, runs, t_final, int(threads) * int(processes))
@@ -212,11 +209,23 @@ def monte_carlo(design, runs: int, t_final: float | None = None, seed: int = 0, 
     total = -(-N // per_call) * per_call
     R = np.zeros((n + 1, total))
     R[:, :N] = design.reference.vector(t, n)
-    xd = design.reference.vector(t - T, n)[:n].T  # (N, n)
+    xd = design.reference.vector(t - design.timing.actuator_delay, n)[:n].T  # (N, n)
     W = -(-N // stride)
-    job = _Job(design, N, per_call, total, stride, W, m, R, xd, disturbance, int(threads), backend)
+    network = None
+    if design.network is not None:
+        from .network import NetworkModel
+
+        network = NetworkModel.from_design(design)
+    job = _Job(design, N, per_call, total, stride, W, design.timing.m_sc, design.timing.m_ca, R, xd, disturbance,
+               int(threads), backend, network)
     if engine.client is None and (engine.workers > 1 and not engine.threads):
-        _loop_of(job)  # compile or load once here, so that forked workers inherit the loaded library
+        # compile or load once here, so that forked workers inherit the loaded library
+        if network is None:
+            _loop_of(job)
+        elif backend == "compiled":
+            from .networked import _rollout
+
+            _rollout(design, 1, "compiled", False, False, True)
     blocks = [(x0s[b0:b0 + batch], seeds[b0:b0 + batch]) for b0 in range(0, runs, batch)]
     start = time.perf_counter()
     parts = engine.map(_run_block, blocks, shared=job, desc=f"monte carlo ({batch} runs per task)",
@@ -243,12 +252,14 @@ class _Job:
     total: int
     stride: int
     W: int
-    m: int
+    m_sc: int
+    m_ca: int
     R: np.ndarray
     xd: np.ndarray
     disturbance: Disturbance
     threads: int
     backend: str
+    network: object = None
 
     def __getstate__(self):
         state = {f: getattr(self, f) for f in self.__dataclass_fields__}
@@ -370,11 +381,66 @@ def _mapped_advance(job: _Job, B: int):
     return size, advance
 
 
+def network_seed(seed: int) -> int:
+    """The seed of a run's network realisation, drawn from the run's own seed (apart from its disturbance's).
+
+    Parameters
+    ----------
+    seed : int
+        The run's seed (``MonteCarloResult.seeds``).
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> network_seed(7) == network_seed(7) != network_seed(8)
+    True
+    """
+    return int(np.random.SeedSequence([int(seed), 1]).generate_state(1)[0])
+
+
+def _network_block(job: _Job, x0s, seeds):
+    """The runs of a design with a ``[network]`` table, one by one through ``simulate``: each run draws its own
+    realisation (``network_seed``), so the runs cannot share one reference row as the batched loop does."""
+    from .networked import simulate
+
+    design, N, n = job.design, job.N, job.design.n
+    t = design.timing.sample_times(N * design.timing.h)
+    B = len(seeds)
+    X, XI, XP = (np.empty((B, N, n)) for _ in range(3))
+    backend = "compiled" if job.backend == "compiled" else "vm"
+    for j in range(B):
+        traj = simulate(design, N * design.timing.h, x0=x0s[j], disturbance=job.disturbance.samples(t, int(seeds[j])),
+                        network=job.network.realise(N, network_seed(int(seeds[j]))), backend=backend)
+        X[j], XI[j], XP[j] = traj.x, traj.xi_hat, traj.x_p
+    return _envelopes(job, X, XI, XP)
+
+
+def _envelopes(job: _Job, X, XI, XP):
+    """The windowed envelopes of the three errors and the divergence flags of runs X, XI, XP (B x N x n)."""
+    N, m_sc, m_ca = job.N, job.m_sc, job.m_ca
+    diverged = ~np.all(np.isfinite(X), axis=(1, 2))
+    # NaN where an error is undefined, inf where the run diverged (error_norms)
+    B = X.shape[0]
+    obs = np.full((B, N), np.nan)
+    obs[:, m_sc:] = error_norms(X[:, : N - m_sc] - XI[:, m_sc:])
+    pred = np.full((B, N), np.nan)
+    pred[:, : N - m_ca] = error_norms(X[:, m_ca:] - XP[:, : N - m_ca])
+    track = error_norms(X - job.xd[None])
+    env = {name: _window_max(e, job.stride, job.W) for name, e in (("observer", obs), ("prediction", pred),
+                                                                    ("tracking", track))}
+    return env, diverged
+
+
 def _run_block(job: _Job, block):
     """Simulate the runs of ``block = (x0s, seeds)``: their windowed envelopes and divergence flags."""
     x0s, seeds = block
-    design, N, per_call, total, stride, W, m = job.design, job.N, job.per_call, job.total, job.stride, job.W, job.m
-    R, xd, disturbance = job.R, job.xd, job.disturbance
+    if job.network is not None:
+        return _network_block(job, x0s, seeds)
+    design, N, per_call, total = job.design, job.N, job.per_call, job.total
+    R, disturbance = job.R, job.disturbance
     n = design.n
     t = design.timing.sample_times(N * design.timing.h)
     lay = diag_layout(n)
@@ -390,17 +456,7 @@ def _run_block(job: _Job, block):
     for k in range(0, total, per_call):
         S, G = advance(S, R[:, k:k + per_call], D[:, k:k + per_call])
         XX[:, k:k + per_call] = G[:, :, fields]
-    X, XI, XP = XX[:, :N, :n], XX[:, :N, n:2 * n], XX[:, :N, 2 * n:]
-    diverged = ~np.all(np.isfinite(X), axis=(1, 2))
-    # NaN where an error is undefined, inf where the run diverged (error_norms)
-    obs = np.full((B, N), np.nan)
-    obs[:, m:] = error_norms(X[:, : N - m] - XI[:, m:])
-    pred = np.full((B, N), np.nan)
-    pred[:, : N - m] = error_norms(X[:, m:] - XP[:, : N - m])
-    track = error_norms(X - xd[None])
-    env = {name: _window_max(e, stride, W) for name, e in (("observer", obs), ("prediction", pred),
-                                                            ("tracking", track))}
-    return env, diverged
+    return _envelopes(job, XX[:, :N, :n], XX[:, :N, n:2 * n], XX[:, :N, 2 * n:])
 
 
 def _window_max(e: np.ndarray, stride: int, W: int) -> np.ndarray:

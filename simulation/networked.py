@@ -173,6 +173,10 @@ def error_norms(diff: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(e), e, np.inf)
 
 
+_NETWORKED_LOOPS: dict = {}
+"""The compiled time-stamped loops by design hash (the four most recent)."""
+
+
 def _rollout(design, N, backend, with_states=True, with_valid=False, networked=False):
     if backend == "vm":
         return loop_rollout(design, N, with_valid, networked)
@@ -180,7 +184,12 @@ def _rollout(design, N, backend, with_states=True, with_valid=False, networked=F
         from .compiled import CompiledLoop, compiled_rollout
 
         if networked:
-            loop = CompiledLoop(design, step=loop_step(design, networked=True), key="network")
+            loop = _NETWORKED_LOOPS.get(design.hash)
+            if loop is None:  # built once per design: a Monte Carlo calls simulate for every run
+                loop = CompiledLoop(design, step=loop_step(design, networked=True), key="network")
+                _NETWORKED_LOOPS[design.hash] = loop
+                while len(_NETWORKED_LOOPS) > 4:
+                    _NETWORKED_LOOPS.pop(next(iter(_NETWORKED_LOOPS)))
             return lambda state0, R, D: loop.run(state0, R, D, with_states)
 
         if not with_valid:

@@ -56,3 +56,20 @@ def test_campaign_rejects_bad_grids(design):
         campaign([design], [Condition("x"), Condition("x", T=0.02)], 2)
     with pytest.raises(ValueError, match="x0_radius = -1"):
         Condition("bad", x0_radius=-1.0)
+
+
+def test_campaign_over_network_conditions(design):
+    """A [network] condition: on time it is the nominal cell run for run; lossy it differs and names its table."""
+    on_time = {"T_sc_max": design.timing.sensor_delay, "T_ca_max": design.timing.actuator_delay}
+    lossy = {"T_sc_max": design.timing.sensor_delay + 0.01, "sc_loss": 0.3, "ca_loss": 0.3}
+    grid = campaign({"shipped": design}, [Condition("nominal"), Condition("on time", network=on_time),
+                                          Condition("lossy", network=lossy)], 2, t_final=0.4, seed=3, backend="vm",
+                    progress=False)
+    by = {(r["condition"], r["run"]): r for r in grid.rows}
+    for run in (0, 1):
+        assert by["nominal", run]["network"] == "" and '"sc_loss": 0.3' in by["lossy", run]["network"]
+        assert by["on time", run]["max_tracking"] == by["nominal", run]["max_tracking"]
+        assert by["lossy", run]["seed"] == by["nominal", run]["seed"]  # common random numbers
+    assert any(by["lossy", r]["max_observer"] != by["nominal", r]["max_observer"] for r in (0, 1))
+    with pytest.raises(ValueError, match="network = 0.1 must be a \\[network\\] table"):
+        Condition("bad", network=0.1)

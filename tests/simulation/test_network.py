@@ -188,8 +188,24 @@ def test_the_compiled_time_stamped_loop_is_the_python_loop(design):
     assert np.array_equal(vm.x, c.x) and np.array_equal(vm.u, c.u) and np.array_equal(vm.x_p, c.x_p)
 
 
-def test_the_monte_carlo_refuses_a_network_it_would_not_simulate(design):
-    from ncskit.simulation.monte_carlo import monte_carlo
+def test_the_monte_carlo_simulates_the_network(design):
+    """Each run draws its own realisation (seeded by the run); an on-time network is the plain Monte Carlo, bit for
+    bit; the runs are the ones ``simulate`` gives for the same x0, disturbance and realisation."""
+    from ncskit.simulation.monte_carlo import monte_carlo, network_seed
+    from ncskit.simulation.network import NetworkModel
+    from ncskit.simulation.scenario import Disturbance
 
-    with pytest.raises(ValueError, match=r"\[network\]"):
-        monte_carlo(design.with_(network={"sc_loss": 0.1}), 2, t_final=0.1, backend="vm", progress=False)
+    on_time = design.with_(network={"T_sc_max": design.timing.sensor_delay, "T_ca_max": design.timing.actuator_delay})
+    for backend in ("vm", "compiled"):
+        plain = monte_carlo(design, 3, t_final=0.3, seed=4, backend=backend, progress=False)
+        net = monte_carlo(on_time, 3, t_final=0.3, seed=4, backend=backend, progress=False)
+        assert all(np.array_equal(plain.envelopes[k], net.envelopes[k], equal_nan=True) for k in plain.envelopes)
+    lossy = design.with_(network={"T_sc_max": design.timing.sensor_delay + 0.01, "sc_loss": 0.2, "ca_loss": 0.2})
+    mc = monte_carlo(lossy, 2, t_final=0.3, seed=4, backend="vm", progress=False, stride=1, chunk=10)
+    again = monte_carlo(lossy, 2, t_final=0.3, seed=4, backend="vm", progress=False, stride=1, chunk=10, batch=1)
+    assert all(np.array_equal(mc.envelopes[k], again.envelopes[k], equal_nan=True) for k in mc.envelopes)
+    t = lossy.timing.sample_times(0.3)
+    d = Disturbance("random", lossy.plant.b_d, 5.0).samples(t, int(mc.seeds[1]))
+    real = NetworkModel.from_design(lossy).realise(t.size, network_seed(int(mc.seeds[1])))
+    one = simulate(lossy, 0.3, x0=mc.x0[1], disturbance=d, network=real)
+    assert real.sensor_loss > 0 and np.allclose(mc.envelopes["tracking"][1], one.tracking_norm, rtol=0, atol=0)
