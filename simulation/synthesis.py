@@ -151,8 +151,11 @@ class SearchSpace:
 
     Examples
     --------
+    >>> from pathlib import Path
+    >>> import ncskit
     >>> from ncskit.design import load_design
-    >>> space = SearchSpace.default(load_design("examples/duffing.toml"))
+    >>> duffing = Path(ncskit.__file__).parents[1] / "examples" / "duffing.toml"  # the repository's example
+    >>> space = SearchSpace.default(load_design(duffing))
     >>> space.bound("controller.k").lo, space.bound("controller.k").hi
     ((1.25,), (20.0,))
     >>> space.names()[:3]
@@ -220,8 +223,11 @@ class SearchSpace:
 
         Examples
         --------
+        >>> from pathlib import Path
+        >>> import ncskit
         >>> from ncskit.design import load_design
-        >>> space = SearchSpace.default(load_design("examples/duffing.toml"))
+        >>> duffing = Path(ncskit.__file__).parents[1] / "examples" / "duffing.toml"  # the repository's example
+        >>> space = SearchSpace.default(load_design(duffing))
         >>> space.narrowed({"controller": {"k": [3.0, 3.0]}}).bound("controller.k").free
         0
         >>> try:
@@ -405,8 +411,12 @@ def search_table(path) -> dict:
 
     Examples
     --------
-    >>> search_table("examples/duffing.toml")
-    {}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> path = Path(tempfile.mkdtemp()) / "d.toml"
+    >>> _ = path.write_text('[plant]\\nname = "x"\\n[synthesize]\\ncontroller.k = [1.0, 4.0]\\n')
+    >>> search_table(path)
+    {'controller': {'k': [1.0, 4.0]}}
     """
     from ncskit.design.input_file import read_input_text
 
@@ -437,8 +447,8 @@ def step_instructions(design) -> int:
 
     Examples
     --------
-    >>> from ncskit.design import load_design
-    >>> step_instructions(load_design("examples/duffing.toml")) > 1000
+    >>> from ncskit.design import pendulum_design
+    >>> step_instructions(pendulum_design()) > 1000
     True
     """
     from ncskit.design.closed_loop import controller_step
@@ -540,8 +550,10 @@ def evaluate_candidate(context: _Context, item) -> Candidate:
 
     Examples
     --------
+    >>> from pathlib import Path
+    >>> import ncskit
     >>> from ncskit.design import load_design
-    >>> d = load_design("examples/duffing.toml")
+    >>> d = load_design(Path(ncskit.__file__).parents[1] / "examples" / "duffing.toml")
     >>> space = SearchSpace.default(d)
     >>> c = evaluate_candidate(_Context(d, space, "tracking", 2, 0.01), (0, space.vector(d)))  # doctest: +SKIP
     >>> c.passed, c.failed[0]  # doctest: +SKIP
@@ -716,8 +728,10 @@ def synthesize(design, objective: str = "tracking", budget: int = 60, seed: int 
 
     Examples
     --------
+    >>> from pathlib import Path
+    >>> import ncskit
     >>> from ncskit.design import load_design
-    >>> d = load_design("examples/duffing.toml")
+    >>> d = load_design(Path(ncskit.__file__).parents[1] / "examples" / "duffing.toml")
     >>> result = synthesize(d, budget=6, seed=1, progress=False)  # doctest: +SKIP
     >>> result.found, len(result.candidates)  # doctest: +SKIP
     (True, 5)
