@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import cvxpy as cp
 import numpy as np
+import scipy.linalg
 
 from .checks import make_check
 from .definite import certainly_positive_definite, proven_positive_definite
@@ -86,8 +87,73 @@ class ObserverBound:
         return np.sqrt(self.level) * np.sqrt(np.diag(np.linalg.inv(self.P)))
 
 
+def _brl_negated(A, bb, d, Pz, g2):
+    """Minus the bounded-real matrix of (T7a) in the coordinates x = D z, D = diag(d), as a CasADi expression:
+    positive definite exactly when [[A^T P + P A + I, P b], [b^T P, -g2]] < 0 for P = D^-1 Pz D^-1 (the two
+    differ by the congruence diag(D, 1))."""
+    n = A.size1()
+    D = ca.diag(d)
+    Di = ca.diag(1 / d)
+    Az = ca.mtimes([Di, A, D])
+    bz = ca.mtimes(Di, bb)
+    Pb = ca.mtimes(Pz, bz)
+    top = ca.mtimes(Az.T, Pz) + ca.mtimes(Pz, Az) + ca.mtimes(D, D)
+    return -ca.blockcat([[top, Pb], [Pb.T, -g2 * ca.SX.eye(1)]])
+
+
+def _proven_brl(A, b, d, Pz, g2):
+    """The smallest of g2 raised by relative steps of 1e-6 (up to 60) at which (T7a) is proven for Pz in the
+    coordinates x = D z (``_brl_negated``), or None."""
+    n = A.shape[0]
+    if not proven_positive_definite(Pz):
+        return None
+    for _ in range(60):
+        if certainly_positive_definite(_brl_negated, [A, b.reshape(n, 1), d, Pz, g2]):
+            return g2
+        g2 = g2 * (1 + 1e-6) + 1e-300
+    return None
+
+
+def _brl_solver(A, b):
+    """The SDP of (T7a) as the solver gives it: (g2, P) or None (not yet proven)."""
+    n = A.shape[0]
+    P = cp.Variable((n, n), symmetric=True)
+    g2 = cp.Variable()
+    bb = b.reshape(n, 1)
+    M = cp.bmat([[A.T @ P + P @ A + np.eye(n), P @ bb], [bb.T @ P, -cp.reshape(g2, (1, 1), order="F")]])
+    solve(cp.Problem(cp.Minimize(g2), [M << 0, P >> 1e-9 * np.eye(n)]))
+    if P.value is None or g2.value is None:
+        return None
+    return float(g2.value), 0.5 * (P.value + P.value.T)
+
+
+def _brl_riccati(A, b, gamma, eta):
+    """A (T7a) certificate at level gamma from the Riccati equation A^T P + P A + (1 + eta) I + P b b^T P /
+    gamma^2 = 0 (its stabilizing solution exists when gamma > sqrt(1 + eta) ||(sI - A)^-1 b||_inf); by the Schur
+    complement, [[A^T P + P A + I, P b], [b^T P, -gamma^2]] then has the margin -eta I. Returns P or None."""
+    n = A.shape[0]
+    try:
+        with np.errstate(all="ignore"):
+            P = scipy.linalg.solve_continuous_are(A, b.reshape(n, 1), (1 + eta) * np.eye(n),
+                                                  -gamma**2 * np.eye(1))
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if not np.all(np.isfinite(P)):
+        return None
+    return 0.5 * (P + P.T)
+
+
 def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
-    """Bounded-real lemma (T7a): min g2 s.t. [[A^T P + P A + I, P b], [b^T P, -g2]] <= 0, P > 0.
+    """Bounded-real lemma (T7a): a proven g with [[A^T P + P A + I, P b], [b^T P, -g^2]] < 0 for some P > 0.
+
+    Two sources of P are tried, and each answer is proven in interval arithmetic (P and minus the matrix
+    positive definite, ``definite.certainly_positive_definite``); the smallest proven g is returned:
+
+    - the SDP min g2 (cvxpy), g2 raised by relative steps where rounding leaves it unproven;
+    - the Riccati equation of ``_brl_riccati`` at g = (1 + s) times the frequency sweep, s = 1e-4 ... 0.1,
+      proven in the coordinates in which that P has a unit diagonal. A fast observer makes P ill-conditioned
+      (condition 1e8 on a third-order plant), where the SDP solver's answer is 9 % loose and the Riccati one is
+      not.
 
     Parameters
     ----------
@@ -97,8 +163,8 @@ def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
     Returns
     -------
     (bound, P)
-        ``bound >= ||(sI - A)^-1 b||_inf`` after a numpy re-check of the LMI (the bound is inflated until the
-        numpy maximum eigenvalue is <= 0); ``(inf, None)`` when A is not Hurwitz or the SDP fails.
+        A proven ``bound >= ||(sI - A)^-1 b||_inf`` and its P; ``(inf, None)`` when A is not Hurwitz or no
+        answer is proven.
 
     Examples
     --------
@@ -110,23 +176,25 @@ def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
     n = A.shape[0]
     if np.max(np.linalg.eigvals(A).real) >= 0:
         return math.inf, None
-    P = cp.Variable((n, n), symmetric=True)
-    g2 = cp.Variable()
-    bb = b.reshape(n, 1)
-    M = cp.bmat([[A.T @ P + P @ A + np.eye(n), P @ bb], [bb.T @ P, -cp.reshape(g2, (1, 1), order="F")]])
-    solve(cp.Problem(cp.Minimize(g2), [M << 0, P >> 1e-9 * np.eye(n)]))
-    if P.value is None:
-        return math.inf, None
-    Pv = 0.5 * (P.value + P.value.T)
-    g2v = float(g2.value)
-    # numpy re-check; inflate g2 until the LMI holds with the computed P
-    for _ in range(60):
-        Mv = np.block([[A.T @ Pv + Pv @ A + np.eye(n), Pv @ bb], [bb.T @ Pv, -np.array([[g2v]])]])
-        if max_eig(Mv) <= 0 and min_eig(Pv) > 0:
-            return math.sqrt(g2v), Pv
-        g2v *= 1.0 + 1e-6
-        g2v += 1e-12
-    return math.inf, None
+    best, best_P = math.inf, None
+    found = _brl_solver(A, b)
+    if found is not None:
+        g2 = _proven_brl(A, b, np.ones(n), found[1], found[0])
+        if g2 is not None:
+            best, best_P = math.nextafter(math.sqrt(g2), math.inf), found[1]
+    sweep = hinf_norm_sweep(A, b)
+    for s in (1e-4, 1e-3, 1e-2, 1e-1):
+        gamma = sweep * (1 + s)
+        if gamma >= best:
+            break
+        P = _brl_riccati(A, b, gamma, s)
+        if P is None or np.any(np.diag(P) <= 0):
+            continue
+        d = 1.0 / np.sqrt(np.diag(P))
+        if _proven_brl(A, b, d, P * np.outer(d, d), gamma**2) is not None:
+            best, best_P = math.nextafter(gamma, math.inf), P
+            break
+    return best, best_P
 
 
 def hinf_norm_sweep(A: np.ndarray, b: np.ndarray, points: int = 4000) -> float:
@@ -152,8 +220,9 @@ def hinf_norm_sweep(A: np.ndarray, b: np.ndarray, points: int = 4000) -> float:
     n = A.shape[0]
     eig = np.abs(np.linalg.eigvals(A))
     w = np.concatenate([[0.0], np.logspace(np.log10(max(eig.min(), 1e-3)) - 3, np.log10(eig.max()) + 3, points)])
-    vals = [np.linalg.norm(np.linalg.solve(1j * wi * np.eye(n) - A, b)) for wi in w]
-    return float(np.max(vals))
+    # one batched solve of (jw I - A) x = b for every frequency
+    G = np.linalg.solve(1j * w[:, None, None] * np.eye(n) - A, np.broadcast_to(b.astype(complex), (w.size, n))[..., None])
+    return float(np.max(np.linalg.norm(G[..., 0], axis=1)))
 
 
 def gain_condition(A_o, b, K, L_h):
@@ -229,8 +298,10 @@ def _t8_program(n: int):
     return problem, (A_K, bb, L2, a), (P, tau, mu), threading.Lock()
 
 
-def _t8_lmi(A_K, b, L_h, a):
-    """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P) re-checked, or (inf, None)."""
+def _t8_lmi(A_K, b, L_h, a, fallback: bool = True, prove: bool = True):
+    """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P, tau) re-checked, or
+    (inf, None, None). ``fallback``: whether SCS is tried where Clarabel returns no optimum (``sdp.solve``);
+    ``prove=False`` returns the solver's answer unproven (a search proves only the answer it keeps)."""
     n = A_K.shape[0]
     bb = b.reshape(n, 1)
     problem, params, (P, tau, mu), lock = _t8_program(n)
@@ -239,11 +310,13 @@ def _t8_lmi(A_K, b, L_h, a):
             param.value = value
         for var in (P, tau, mu):  # no answer of an earlier solve may be read as this one's
             var.value = None
-        solve(problem)
+        solve(problem, fallback)
         if P.value is None or mu.value is None:
             return math.inf, None, None
         Pv = 0.5 * (P.value + P.value.T)
         tau_v, mu_v = float(tau.value), float(mu.value)
+    if not prove:
+        return mu_v, Pv, tau_v
     found = _recheck_t8(A_K, bb, L_h, a, Pv, tau_v, mu_v)
     if found is None:
         return math.inf, None, None
@@ -354,24 +427,44 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float) -> ObserverBound 
     if not np.isfinite(a_hi) or a_hi <= 0:
         return None
     grid = a_hi * np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
-    results = []
-    for a in grid:
-        mu, P, tau = _t8_lmi(A_K, b, L_h, a)
-        if P is not None:
-            r = delta_bar * math.sqrt(mu / (2 * a * min_eig(P)))
-            results.append((r, a, mu, P, tau))
-    if not results:
+    bb = b.reshape(-1, 1)
+
+    def radius(mu, P, a):
+        return delta_bar * math.sqrt(mu / (2 * a * min_eig(P))) if min_eig(P) > 0 and mu >= 0 else math.inf
+
+    def proven_best(solved):
+        """The solved points in order of their (unproven) radius; the first one proven, with its proven mu."""
+        for _, a, mu, P, tau in sorted(solved, key=lambda t: t[0]):
+            found = _recheck_t8(A_K, bb, L_h, a, P, tau, mu)
+            if found is not None:
+                tau, mu = found
+                return radius(mu, P, a), a, mu, P, tau
         return None
-    results.sort(key=lambda t: t[0])
-    r, a, mu, P, tau = results[0]
+
+    best = None
+    # Clarabel alone first; SCS (slow, and rarely proven near the decay rate) only if no point was proven
+    for fallback in (False, True):
+        solved = []
+        for a in grid:
+            mu, P, tau = _t8_lmi(A_K, b, L_h, a, fallback, prove=False)
+            if P is not None:
+                solved.append((radius(mu, P, a), a, mu, P, tau))
+        best = proven_best(solved)
+        if best is not None:
+            break
+    if best is None:
+        return None
+    r, a, mu, P, tau = best
     # one refinement between neighbours
+    near = []
     for a2 in (a * 0.8, a * 1.2):
         if a2 < a_hi:
-            mu2, P2, tau2 = _t8_lmi(A_K, b, L_h, a2)
-            if P2 is not None:
-                r2 = delta_bar * math.sqrt(mu2 / (2 * a2 * min_eig(P2)))
-                if r2 < r:
-                    r, a, mu, P, tau = r2, a2, mu2, P2, tau2
+            mu2, P2, tau2 = _t8_lmi(A_K, b, L_h, a2, fallback, prove=False)
+            if P2 is not None and radius(mu2, P2, a2) < r:
+                near.append((radius(mu2, P2, a2), a2, mu2, P2, tau2))
+    refined = proven_best(near)
+    if refined is not None and refined[0] < r:
+        r, a, mu, P, tau = refined
     level = mu * delta_bar**2 / (2 * a)  # limsup V_e
     t_all, P_all = _all_time_lmi(A_K, b, L_h, a, delta_bar, e0_vec, r0)
     lmin, lmax = min_eig(P), max_eig(P)

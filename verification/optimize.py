@@ -13,7 +13,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-__all__ = ["maximize", "IPOPT_OPTS", "FEAS_TOL"]
+__all__ = ["maximize", "IPOPT_OPTS", "FEAS_TOL", "EXACT_HESSIAN_MAX"]
 
 IPOPT_OPTS = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 150,
               "ipopt.tol": 1e-9}
@@ -21,6 +21,12 @@ IPOPT_OPTS = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt
 
 FEAS_TOL = 1e-7
 """Constraint violation accepted in an IPOPT answer (its own tolerance is 1e-8)."""
+
+EXACT_HESSIAN_MAX = 200
+"""Above this many decision variables the searches use IPOPT's limited-memory (L-BFGS) Hessian: the exact
+symbolic Hessian of a search over hundreds of NN weights takes seconds to build and is dense to factorise, while
+the search only has to falsify (its value never passes a check on its own). Below it the exact Hessian
+converges in far fewer iterations (a 96-variable search: 1.3 s exact, 13 s limited-memory)."""
 
 
 def maximize(z: ca.SX, objective: ca.SX, lbz, ubz, starts, constraints: ca.SX | None = None, ubg=None):
@@ -59,7 +65,10 @@ def maximize(z: ca.SX, objective: ca.SX, lbz, ubz, starts, constraints: ca.SX | 
     nlp = {"x": z, "f": -objective}
     if constraints is not None:
         nlp["g"] = constraints
-    solver = ca.nlpsol("maximize", "ipopt", nlp, IPOPT_OPTS)
+    opts = dict(IPOPT_OPTS)
+    if z.shape[0] > EXACT_HESSIAN_MAX:
+        opts["ipopt.hessian_approximation"] = "limited-memory"
+    solver = ca.nlpsol("maximize", "ipopt", nlp, opts)
     fobj = ca.Function("obj", [z], [objective])
     fcon = ca.Function("con", [z], [constraints]) if constraints is not None else None
     lbz = np.asarray(lbz, float)

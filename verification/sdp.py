@@ -9,12 +9,15 @@ import numpy as np
 __all__ = ["solve", "sym", "max_eig", "min_eig"]
 
 
-def solve(problem: cp.Problem) -> str:
+def solve(problem: cp.Problem, fallback: bool = True) -> str:
     """Solve with Clarabel, fall back to SCS; return the status (never trusted alone: callers re-check).
 
     Parameters
     ----------
     problem : cvxpy.Problem
+    fallback : bool
+        Whether to try SCS when Clarabel returns no optimum. A search over a grid of one parameter turns it off
+        for its first pass (a point Clarabel cannot solve is skipped) and on only when no point was solved.
 
     Returns
     -------
@@ -29,7 +32,8 @@ def solve(problem: cp.Problem) -> str:
     >>> status, round(float(x.value), 6)
     ('optimal', 1.0)
     """
-    for solver, kw in (("CLARABEL", {}), ("SCS", {"eps": 1e-9, "max_iters": 20000})):
+    solvers = (("CLARABEL", {}), ("SCS", {"eps": 1e-9, "max_iters": 20000}))
+    for solver, kw in solvers if fallback else solvers[:1]:
         try:
             with warnings.catch_warnings():
                 # "solution may be inaccurate": every answer is re-checked with numpy by the caller

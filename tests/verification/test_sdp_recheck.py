@@ -127,3 +127,40 @@ def test_all_time_observer_bound_numpy(pendulum, cert):
         assert v @ P @ v <= t * (1 + 1e-9)
     box = np.sqrt(t) * np.sqrt(np.diag(np.linalg.inv(P)))
     assert np.all(box <= np.array(rob["box_all"]) * (1 + 1e-6))
+
+
+def _third_order_observer():
+    """A_K of a third-order observer with poles -100, -120, -150 (observer form, b = e3): its bounded-real P
+    has condition about 1e8, where the SDP solver's own answer is several per cent loose."""
+    l1, l2, l3 = np.poly([-100.0, -120.0, -150.0])[1:]
+    A = np.array([[-l1, 1.0, 0.0], [-l2, 0.0, 1.0], [-l3, -3.0, -3.0]])
+    return A, np.array([0.0, 0.0, 1.0])
+
+
+def test_bounded_real_ill_conditioned_third_order():
+    """The proven bound sits within 0.1 % above a dense frequency sweep, and its P satisfies the LMI (checked
+    here in the coordinates where P has a unit diagonal, with numpy)."""
+    from ncskit.verification.bounded_real import hinf_norm_sdp
+
+    A, b = _third_order_observer()
+    bound, P = hinf_norm_sdp(A, b)
+    w = np.concatenate([[0.0], np.logspace(-3, 6, 40000)])
+    sweep = max(np.linalg.norm(np.linalg.solve(1j * wi * np.eye(3) - A, b)) for wi in w)
+    assert sweep <= bound <= sweep * 1.001
+    d = 1.0 / np.sqrt(np.diag(P))
+    T = np.diag(np.append(d, 1.0))
+    M = np.block([[A.T @ P + P @ A + np.eye(3), (P @ b)[:, None]], [(P @ b)[None, :], -np.array([[bound**2]])]])
+    assert np.max(np.linalg.eigvalsh(T @ M @ T)) < 0
+    assert np.min(np.linalg.eigvalsh(P * np.outer(d, d))) > 0
+
+
+def test_bounded_real_proof_rejects_a_level_below_the_norm():
+    """The interval proof of (T7a) fails for a level 0.1 % below the true norm, whatever P is offered."""
+    from ncskit.verification.bounded_real import _brl_riccati, _proven_brl, hinf_norm_sweep
+
+    A, b = _third_order_observer()
+    true = hinf_norm_sweep(A, b, points=40000)
+    P = _brl_riccati(A, b, true * 1.01, 1e-2)
+    d = 1.0 / np.sqrt(np.diag(P))
+    assert _proven_brl(A, b, d, P * np.outer(d, d), (true * 1.01) ** 2) is not None
+    assert _proven_brl(A, b, d, P * np.outer(d, d), (true * 0.999) ** 2) is None
