@@ -49,13 +49,15 @@ def l1_gain(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray | float =
         return np.full(C.shape[0], np.inf)
     T = 40.0 / rate
     dt = T / samples
-    E = expm(A * dt)
-    x = B.copy()
-    vals = []
-    for _ in range(samples + 1):
-        vals.append((C @ x).ravel())
-        x = E @ x
-    vals = np.abs(np.array(vals))
+    # x(k dt) = E^k B for k = 0..samples, by doubling: columns [0, m) give [m, 2m) through E^m
+    X = np.empty((A.shape[0], samples + 1))
+    X[:, 0] = B[:, 0]
+    Em, m = expm(A * dt), 1
+    while m <= samples:
+        k = min(m, samples + 1 - m)
+        X[:, m:m + k] = Em @ X[:, :k]
+        Em, m = Em @ Em, 2 * m
+    vals = np.abs(C @ X).T
     # upper Riemann: max of neighbouring samples per interval
     upper = np.maximum(vals[:-1], vals[1:]).sum(axis=0) * dt
     return upper * (1 + 1e-3) + np.abs(D)
