@@ -19,8 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["StartupFlags", "startup_flags"]
+__all__ = ["StartupFlags", "startup_flags", "estimate_at_start"]
 
 
 @dataclass(frozen=True)
@@ -97,3 +98,36 @@ def startup_flags(design, fields: dict, valid) -> StartupFlags:
     first_on = ca.logic_and(control_on, age < settle + 0.5)
     age_next = ca.if_else(started, ca.fmin(age + 1, settle + 1), age)
     return StartupFlags(first, started, control_on, first_on, {"started": started, "age": age_next})
+
+
+def estimate_at_start(design, x0) -> np.ndarray:
+    """The estimate xi_hat(t0) at the first step that runs on a true measurement, for the plant's start x(0) = x0.
+
+    With ``"hold"`` that step is the first valid one, t0 = T_sc, and it sets xi_hat_1 <- y_m = x1(0): the estimate
+    is (x0_1, xhat0_2, ..., xhat0_n), and the error e(t0) = x(0) - xi_hat(t0) has e_1 = 0 exactly (hypothesis
+    (H2) of docs/theory.md holds by construction). With ``"fill"`` the controller runs from t = 0 on the fill
+    y(0) of the sensor line, so at t0 = T_sc the estimate is not xhat0; the theorems take it to be xhat0, which is
+    (H2) as an assumption (docs/theory.md §0).
+
+    Parameters
+    ----------
+    design : Design
+    x0 : (n,) array_like
+        The plant's initial state.
+
+    Returns
+    -------
+    (n,) ndarray
+
+    Examples
+    --------
+    >>> from ncskit.design import pendulum_design
+    >>> d = pendulum_design().with_(timing={"startup": "hold"}, scenario={"xhat0": [0.3, 0.2]})
+    >>> estimate_at_start(d, [0.05, 0.0]).tolist()
+    [0.05, 0.2]
+    """
+    x0 = np.asarray(x0, float)
+    xhat = np.array(design.xhat0, float)
+    if design.timing.startup == "hold":
+        xhat[0] = x0[0]
+    return xhat

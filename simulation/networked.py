@@ -76,6 +76,8 @@ class Trajectory:
         The ``lyapunov`` function given to ``simulate`` along the run (the controller state before each step).
     network : NetworkRealisation, optional
         The drawn network of a time-stamped run (None: constant delays).
+    estimate_start : int, optional
+        The first sample whose estimate runs on a true measurement (``first_estimate``; None: m_sc).
 
     Examples
     --------
@@ -105,6 +107,13 @@ class Trajectory:
     valid: np.ndarray | None = None
     V: np.ndarray | None = None
     network: object = None
+    estimate_start: int | None = None
+
+    @property
+    def first_estimate(self) -> int:
+        """The first sample whose estimate runs on true data: ``estimate_start``, else m_sc. With a hold start-up
+        it is m_sc + 1 (step m_sc sets xi_hat_1 to the first measurement; before it the estimate is held)."""
+        return self.m_sc if self.estimate_start is None else int(self.estimate_start)
 
     @property
     def m(self) -> int:
@@ -126,11 +135,12 @@ class Trajectory:
 
     @property
     def observer_error(self) -> np.ndarray:
-        """||x(t_k - T_sc) - xi_hat_k||, NaN for the first m_sc samples."""
+        """||x(t_k - T_sc) - xi_hat_k||, NaN before ``first_estimate`` (m_sc, or m_sc + 1 with a hold start-up)."""
         m, N = self.m_sc, self.t.size
         out = np.full(N, np.nan)
         if N > m:  # a run shorter than the delay has no defined sample
             out[m:] = error_norms(self.x[: N - m] - self.xi_hat[m:])
+        out[: min(self.first_estimate, N)] = np.nan
         return out
 
     @property
@@ -366,6 +376,7 @@ def simulate(design, t_final: float | None = None, x0=None, xhat0=None, disturba
         V=V,
         **fields,
         network=net,
+        estimate_start=design.timing.m_sc + (design.timing.startup == "hold"),
     )
 
 

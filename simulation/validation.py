@@ -468,7 +468,7 @@ def validate(traj, certificate, t_ultimate: float | None = None, check_hash: boo
                              applicable=False, reason="the run has no controller states (simulate(..., "
                              "return_states=True))")
     else:
-        m = traj.m
+        m = traj.first_estimate
         if traj.ctrl is not None:
             V = np.asarray(certificate.lyapunov(traj.xi[m:], traj.ctrl[m:]), float)
         else:  # a streamed run: simulate(..., lyapunov=certificate.lyapunov) evaluated it chunk by chunk

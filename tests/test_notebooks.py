@@ -44,6 +44,7 @@ def test_notebook_runs_and_asserts(path):
 TAMPERING = [
     ("01_b0_and_kyp.ipynb", "wrong_b0", "b0 transfer identity fails"),
     ("02_observer_uub.ipynb", "slow_observer", "gain condition fails"),
+    ("02_observer_uub.ipynb", "fill_startup", "(H2) hold start-up certificate fails"),
     ("03_predictor_identity.ipynb", "flip_sign", "predictor identity"),
     ("04_closed_loop_uub.ipynb", "shrink_radius", "leaves the certified tube"),
     ("05_code_generation.ipynb", "perturb_initial_state", "C and Python differ"),

@@ -17,6 +17,8 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
+from ncskit.design.startup import estimate_at_start
+
 from .checks import make_check
 from .definite import certainly_positive_definite, proven_positive_definite
 from .prediction import box_vertices
@@ -507,7 +509,7 @@ def theorem1a_observer(design, asm) -> tuple:
     """
     g = design.gains
     c_gain, A_K = gain_condition(g.A_o, g.b, asm.K, asm.L_h)
-    e0 = np.asarray(design.x0 - design.xhat0, float)
+    e0 = np.asarray(design.x0 - estimate_at_start(design, design.x0), float)  # e(t0): e_1 = 0 with a hold start
     bound = robust_observer(A_K, g.b, asm.L_h, asm.delta_bar, e0, design.scenario.initial_radius) \
         if c_gain.passed else None
     c_lmi = make_check(

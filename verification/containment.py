@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ncskit.design.startup import estimate_at_start
+
 from .checks import make_check
 
 __all__ = ["ErrorBoxes", "error_boxes", "tube_room", "containment_checks"]
@@ -135,7 +137,7 @@ def containment_checks(design, boxes: ErrorBoxes) -> list:
     room0 = np.minimum(hi - x0, x0 - lo)
     r0 = design.scenario.initial_radius
     need0 = r0 + boxes.observer_all_time
-    xh_in = design.plant.omega.contains(design.xhat0)
+    xh_in = design.plant.omega.contains(estimate_at_start(design, x0))  # xi_hat(t0); its x1 lies in x0 +- r0
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio0 = need0 / room0
     worst0 = float(np.max(ratio0)) if np.all(np.isfinite(ratio0)) and np.all(room0 > 0) else float("inf")

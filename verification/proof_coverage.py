@@ -20,7 +20,8 @@ is said by each kind's registry entry (``ncskit.design.predictors``)."""
 KNOWN_FIELDS = {
     "plant_settings": {"name", "u_max", "b_d", "omega_lo", "omega_hi", "params", "source", "f", "g", "g_d", "g_sign", "g0",
                        "positive", "nonnegative"},  # the last two only refuse values, they change no dynamics
-    "timing": {"h", "T", "rk4_substeps"},
+    # startup: with "hold" the analysis starts at the first measurement with e_1 = 0 (design.startup.estimate_at_start)
+    "timing": {"h", "T", "rk4_substeps", "startup"},
     "companion": {"poles"},
     "basis_settings": {"lo", "hi", "points", "widths"},
     "observer": {"filter_roots", "alpha0"},
@@ -36,9 +37,6 @@ behaviour (docs/design.md §7)."""
 
 
 UNANALYSED_SETTINGS = {
-    ("timing", "startup"): ("fill", "the start-up hold resets the estimate's first coordinate to the first "
-                                    "measurement, so the initial error is not the x0 - xhat0 of the initial-set "
-                                    "bound, and the controller is off before it"),
     ("timing", "settle"): (0.0, "the settling interval (observer on, control off) is not analysed"),
     ("controller", "shaping_poles"): ((), "the shaped reference x_d + o is not the reference of Theorem 2"),
     ("observer", "disturbance"): ("none", "the extended-state observer (d_hat in the observer, the rollout and "

@@ -163,7 +163,6 @@ UNANALYSED = [
     ("adaptation.law", dict(observer=ESO, adaptation={"law": "disturbance"})),
     ("adaptation.rate_limit", dict(observer=ESO, adaptation={"law": "disturbance", "rate_limit": 5.0})),
     ("basis.normalized", dict(basis={"normalized": True})),
-    ("timing.startup", dict(timing={"startup": "hold"})),
     ("timing.settle", dict(timing={"startup": "hold", "settle": 0.05})),
     ("controller.shaping_poles", dict(timing={"startup": "hold"}, controller={"shaping_poles": [-3.0, -3.5]})),
 ]
@@ -188,8 +187,9 @@ def test_shipped_eso_example_is_not_covered():
     design = load_design(Path(__file__).parents[2] / "examples" / "pendulum_eso.toml")
     c = covered_by_proof(design)
     named = {reason.split(" = ")[0] for reason in c.data["reasons"]}
-    assert not c.passed and {"observer.disturbance", "adaptation.law", "timing.startup", "timing.settle",
+    assert not c.passed and {"observer.disturbance", "adaptation.law", "timing.settle",
                              "controller.shaping_poles"} <= named
+    assert "timing.startup" not in named  # the hold alone is covered (docs/theory.md §0, (H2))
     # without the paper's observer the theorems cannot be stated: the certificate is that check alone, failed
     cert = certify(design)
     assert not cert.passed and [k.name for k in cert.checks] == ["covered_by_proof"]
