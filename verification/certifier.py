@@ -28,6 +28,7 @@ from .lyapunov import lyapunov_check
 from .prediction import PredictionBound, lemma2_prediction
 from .saturation import saturation_checks
 from .tracking import TrackingBound, theorem2_tracking, tracking_gain
+from .transient_search import transient_counterexample
 
 __all__ = ["certify", "certified_radii"]
 
@@ -150,6 +151,11 @@ def _certify(design, assumptions: Assumptions | None, starts: int) -> Certificat
     checks += discrete_checks(design, asm, filt)                                # (T19)
     checks.append(observer_counterexample(design, observer, starts=starts))     # (T20)
     checks.append(controller_counterexample(design, tracking, prediction, starts=starts))
+    if design.timing.startup == "hold":
+        # the hold start-up is modelled ((H2) by construction), so every sample of the code's run from the initial
+        # set is one the theorems speak about: a run that leaves Omega or saturates refutes a premise (T20c).
+        # With "fill" the code's first T runs on the fill data, outside the theorems (docs/theory.md section 7).
+        checks.append(transient_counterexample(design))
     # every radius finite is part of the verdict through the checks above
     sl = controller_layout(design).slice("xi_hat")
     ctl = design.controller

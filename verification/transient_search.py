@@ -13,10 +13,12 @@ with c and w the centre and half-widths of Omega. A value >= 1 is a run that lea
 counterexample to a premise of the theorems, and the check fails. A value < 1 refutes nothing and proves nothing
 (these are samples).
 
-The check is not part of ``certify``'s verdict yet: it fails for the shipped pendulum, whose start-up (the
-sensor line filled with y(0), docs/theory.md (H2)) drives u_raw to -16.1 > u_max = 15 at t = 6 ms from
-x0 = (0.06, 0), the edge of the certified ball. Until the start-up is part of the proof, the certificate's
-"no saturation" premise is refuted for the transient of that design, and docs/theory.md section 9 says so.
+``certify`` decides on the check for designs with the start-up hold (``timing.startup = "hold"``): their
+start-up is modelled ((H2) holds by construction), so every sample of these runs is one the theorems speak about.
+With the fill start-up the code's first T runs on the fill y(0) of the sensor line, which the theorems exclude,
+and the check is not in the certificate: on the shipped pendulum that fill data drives u_raw to -16.1 > u_max = 15
+at t = 6 ms from x0 = (0.06, 0), while with the hold the same search finds a largest excursion of 0.31
+(docs/theory.md sections 7 and 9).
 """
 from __future__ import annotations
 
@@ -85,19 +87,27 @@ def transient_counterexample(design, horizon: float = 1.0) -> Check:
     lay = diag_layout(design.n)
     u_max, b = float(plant.u_max), float(plant.b_d)
     worst, where = -np.inf, ""
+    # with the hold the controller sends u = 0 until the first valid sample (and settle after it)
+    tm = design.timing
+    control_from = tm.m_sc + tm.settle_steps if tm.startup == "hold" else 0
     for x0 in transient_starts(design):
         for d in (0.0, b, -b):
             _, G = rollout(initial_loop_state(design, x0, design.xhat0), R, np.full((1, N), d))
             G = np.asarray(G).T
             x = lay.get(G, "x")
-            u_raw = lay.get(G, "u_raw")[:, 0]
+            u_raw = lay.get(G, "u_raw")[:, 0].copy()
+            u_raw[:control_from] = 0.0  # the law's value before control starts is never sent (u = 0 then)
             with np.errstate(invalid="ignore"):
                 state = np.max(np.abs(x - centre) / half, axis=1)
                 excursion = np.maximum(state, np.abs(u_raw) / u_max)
             excursion = np.where(np.isfinite(excursion), excursion, np.inf)
             k = int(np.argmax(excursion))
             if excursion[k] > worst:
-                what = "leaves Omega" if state[k] >= np.abs(u_raw[k]) / u_max else "saturates"
+                state_first = state[k] >= np.abs(u_raw[k]) / u_max
+                if excursion[k] >= 1:
+                    what = "leaves Omega" if state_first else "saturates"
+                else:  # inside: name the limit it came closest to
+                    what = "is closest to " + ("the boundary of Omega" if state_first else "u_max")
                 worst = float(excursion[k])
                 where = (f"x0 = {np.round(x0, 4).tolist()}, d = {d:+g}: at t = {t[k]:.3f} s the run {what} "
                          f"(x = {np.round(x[k], 4).tolist()}, u_raw = {u_raw[k]:.4g})")
