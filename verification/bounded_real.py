@@ -145,7 +145,7 @@ def _brl_riccati(A, b, gamma, eta):
     return 0.5 * (P + P.T)
 
 
-def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
+def hinf_norm_sdp(A: np.ndarray, b: np.ndarray, sweep: float | None = None):
     """Bounded-real lemma (T7a): a proven g with [[A^T P + P A + I, P b], [b^T P, -g^2]] < 0 for some P > 0.
 
     Two sources of P are tried, and each answer is proven in interval arithmetic (P and minus the matrix
@@ -161,6 +161,8 @@ def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
     ----------
     A : (n, n) ndarray
     b : (n,) ndarray
+    sweep : float, optional
+        ``hinf_norm_sweep(A, b)`` when the caller has it (computed here otherwise).
 
     Returns
     -------
@@ -184,7 +186,7 @@ def hinf_norm_sdp(A: np.ndarray, b: np.ndarray):
         g2 = _proven_brl(A, b, np.ones(n), found[1], found[0])
         if g2 is not None:
             best, best_P = math.nextafter(math.sqrt(g2), math.inf), found[1]
-    sweep = hinf_norm_sweep(A, b)
+    sweep = hinf_norm_sweep(A, b) if sweep is None else sweep
     for s in (1e-4, 1e-3, 1e-2, 1e-1):
         gamma = sweep * (1 + s)
         if gamma >= best:
@@ -255,8 +257,8 @@ def gain_condition(A_o, b, K, L_h):
     """
     A_K = A_o + np.outer(b, K)
     hurwitz = bool(np.max(np.linalg.eigvals(A_K).real) < 0)
-    g_sdp, _ = hinf_norm_sdp(A_K, b) if hurwitz else (math.inf, None)
     g_sweep = hinf_norm_sweep(A_K, b) if hurwitz else math.inf
+    g_sdp, _ = hinf_norm_sdp(A_K, b, g_sweep) if hurwitz else (math.inf, None)
     consistent = hurwitz and g_sweep <= g_sdp * (1 + 1e-6) and g_sdp <= g_sweep * 1.01
     L_tol = 1.0 / g_sdp if g_sdp > 0 else math.inf
     poles = np.linalg.eigvals(A_o)
@@ -300,10 +302,10 @@ def _t8_program(n: int):
     return problem, (A_K, bb, L2, a), (P, tau, mu), threading.Lock()
 
 
-def _t8_lmi(A_K, b, L_h, a, fallback: bool = True, prove: bool = True):
-    """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns (mu, P, tau) re-checked, or
-    (inf, None, None). ``fallback``: whether SCS is tried where Clarabel returns no optimum (``sdp.solve``);
-    ``prove=False`` returns the solver's answer unproven (a search proves only the answer it keeps)."""
+def _t8_lmi(A_K, b, L_h, a, fallback: bool = True):
+    """(T8) for fixed a: min mu s.t. the 3x3-block LMI <= 0, P >= I. Returns the solver's (mu, P, tau), not yet
+    proven (``robust_observer`` proves the answer it keeps with ``_recheck_t8``), or (inf, None, None).
+    ``fallback``: whether SCS is tried where Clarabel returns no optimum (``sdp.solve``)."""
     n = A_K.shape[0]
     bb = b.reshape(n, 1)
     problem, params, (P, tau, mu), lock = _t8_program(n)
@@ -315,15 +317,7 @@ def _t8_lmi(A_K, b, L_h, a, fallback: bool = True, prove: bool = True):
         solve(problem, fallback)
         if P.value is None or mu.value is None:
             return math.inf, None, None
-        Pv = 0.5 * (P.value + P.value.T)
-        tau_v, mu_v = float(tau.value), float(mu.value)
-    if not prove:
-        return mu_v, Pv, tau_v
-    found = _recheck_t8(A_K, bb, L_h, a, Pv, tau_v, mu_v)
-    if found is None:
-        return math.inf, None, None
-    tv, mv = found
-    return mv, Pv, tv
+        return float(mu.value), 0.5 * (P.value + P.value.T), float(tau.value)
 
 
 def _t8_negated(A_K, bb, L_h, a, P, tau, mu):
@@ -432,7 +426,8 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float) -> ObserverBound 
     bb = b.reshape(-1, 1)
 
     def radius(mu, P, a):
-        return delta_bar * math.sqrt(mu / (2 * a * min_eig(P))) if min_eig(P) > 0 and mu >= 0 else math.inf
+        lmin = min_eig(P)
+        return delta_bar * math.sqrt(mu / (2 * a * lmin)) if lmin > 0 and mu >= 0 else math.inf
 
     def proven_best(solved):
         """The solved points in order of their (unproven) radius; the first one proven, with its proven mu."""
@@ -448,7 +443,7 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float) -> ObserverBound 
     for fallback in (False, True):
         solved = []
         for a in grid:
-            mu, P, tau = _t8_lmi(A_K, b, L_h, a, fallback, prove=False)
+            mu, P, tau = _t8_lmi(A_K, b, L_h, a, fallback)
             if P is not None:
                 solved.append((radius(mu, P, a), a, mu, P, tau))
         best = proven_best(solved)
@@ -461,7 +456,7 @@ def robust_observer(A_K, b, L_h, delta_bar, e0_vec, r0: float) -> ObserverBound 
     near = []
     for a2 in (a * 0.8, a * 1.2):
         if a2 < a_hi:
-            mu2, P2, tau2 = _t8_lmi(A_K, b, L_h, a2, fallback, prove=False)
+            mu2, P2, tau2 = _t8_lmi(A_K, b, L_h, a2, fallback)
             if P2 is not None and radius(mu2, P2, a2) < r:
                 near.append((radius(mu2, P2, a2), a2, mu2, P2, tau2))
     refined = proven_best(near)
